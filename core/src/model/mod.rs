@@ -1,0 +1,9 @@
+//! Vehicle models shared by the simulator and the model-based detectors.
+
+mod quarter_car;
+mod tyre;
+
+pub use quarter_car::{QuarterCar, QuarterCarParams, StateSpace, TransferFunction};
+pub use tyre::{
+    STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams, gauge_pressure_at_temperature,
+};
