@@ -7,6 +7,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod model_cmd;
+mod simulate_cmd;
 
 /// Indirect tyre-pressure and suspension fault detection.
 #[derive(Debug, Parser)]
@@ -21,6 +22,8 @@ enum Command {
     /// Print vehicle models (transfer functions, poles).
     #[command(subcommand)]
     Model(model_cmd::ModelCommand),
+    /// Simulate a drive and write it as CSV, one row per CAN tick.
+    Simulate(simulate_cmd::SimulateArgs),
 }
 
 fn main() -> ExitCode {
@@ -50,6 +53,7 @@ fn main() -> ExitCode {
     };
     let result = match cli.command {
         Command::Model(cmd) => model_cmd::run(cmd),
+        Command::Simulate(args) => simulate_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

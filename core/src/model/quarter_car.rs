@@ -22,7 +22,7 @@ use crate::error::Error;
 /// `Default` is thesis Table 4.1: ms 350 kg, mus 45 kg, ks 15 000 N/m, Bs 1100 Ns/m,
 /// kt 200 000 N/m.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct QuarterCarParams {
     /// Sprung mass, kg.
     pub ms_kg: f64,

@@ -22,7 +22,7 @@ pub const STANDARD_ATMOSPHERE_PA: f64 = 101_325.0;
 /// Tyre parameters as given, not yet checked. `Default` is a 205/55 R16 passenger tyre at a
 /// 230 kPa placard pressure with the thesis's 200 kN/m vertical stiffness.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(deny_unknown_fields, default)]
 pub struct TyreParams {
     /// Unloaded radius r0, m.
     pub unloaded_radius_m: f64,
@@ -138,8 +138,10 @@ pub fn gauge_pressure_at_temperature(pressure_pa: f64, from_k: f64, to_k: f64) -
 
 #[cfg(test)]
 mod tests {
+    extern crate std;
     use super::*;
     use crate::model::QuarterCarParams;
+    use std::println;
 
     #[test]
     fn minus_20_percent_pressure_shrinks_radius_about_half_a_percent() {
