@@ -430,5 +430,8 @@ fn sensor_faults_show_in_the_sample_while_they_last() {
         }
     }
     assert!(dropped > 700 && nans > 350 && after > 1000);
-    assert!(stuck.windows(2).all(|w| w[0] == w[1]), "a stuck sensor holds its value");
+    assert!(
+        stuck.windows(2).all(|w| w[0] == w[1]),
+        "a stuck sensor holds its value"
+    );
 }
