@@ -34,23 +34,29 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+mod clock;
 mod context;
+mod decision;
 mod detector;
 mod diagnosis;
 mod error;
 mod evidence;
 pub mod model;
+mod rls;
 mod sample;
 mod signal;
 mod state;
 mod wheel;
 mod zone;
 
+pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
+pub use decision::{Cusum, gaussian_shift_llr};
 pub use detector::Detector;
 pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};
 pub use error::{Error, ErrorKind};
 pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
+pub use rls::Rls;
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};

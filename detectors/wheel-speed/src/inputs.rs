@@ -1,0 +1,153 @@
+//! Reading and checking the wheel-speed inputs of one tick.
+
+use itpms_core::{PerWheel, Signal, SignalId, Unavailable, VehicleSample, Wheel};
+
+use crate::geometry::VehicleGeometry;
+
+/// The checked wheel-speed inputs of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WheelInputs {
+    /// Wheel angular speeds, rad/s.
+    pub omega_radps: PerWheel<f64>,
+    /// Vehicle speed from the reference (non-driven) wheels at the nominal radius, m/s.
+    pub speed_mps: f64,
+    /// Yaw rate used for the cornering compensation, rad/s.
+    pub yaw_radps: f64,
+    /// Ground-speed factors of the wheels (1 on a straight).
+    pub path_factors: PerWheel<f64>,
+}
+
+impl WheelInputs {
+    /// Reads the wheel speeds and the yaw rate (sensor or steering angle), or says why it
+    /// cannot: a missing or invalid wheel speed, a standstill or crawl below
+    /// `min_speed_mps`, no yaw or steering signal.
+    pub fn read(
+        sample: &VehicleSample<'_>,
+        geometry: &VehicleGeometry,
+        min_speed_mps: f64,
+    ) -> Result<Self, Unavailable> {
+        let mut omega = PerWheel::splat(0.0);
+        for w in Wheel::ALL {
+            omega[w] = match sample.wheel_speed_radps[w] {
+                Signal::Absent => return Err(Unavailable::MissingSignal(SignalId::WheelSpeed)),
+                Signal::Invalid => return Err(Unavailable::InvalidSignal(SignalId::WheelSpeed)),
+                Signal::Valid(v) if v.is_finite() && v >= 0.0 => v,
+                Signal::Valid(_) => return Err(Unavailable::InvalidSignal(SignalId::WheelSpeed)),
+            };
+        }
+        let [a, b] = geometry.reference_wheels();
+        let speed = 0.5 * (omega[a] + omega[b]) * geometry.nominal_rolling_radius_m;
+        if speed.is_nan() || speed < min_speed_mps || Wheel::ALL.iter().any(|&w| omega[w] <= 0.0) {
+            return Err(Unavailable::OutsideConditions);
+        }
+        let yaw = geometry
+            .yaw_rate(sample, speed)
+            .ok_or(Unavailable::MissingSignal(SignalId::YawRate))?;
+        Ok(WheelInputs {
+            omega_radps: omega,
+            speed_mps: speed,
+            yaw_radps: yaw,
+            path_factors: geometry.path_factors(yaw, speed),
+        })
+    }
+
+    /// Wheel speeds with the cornering geometry divided out.
+    pub fn compensated(&self) -> PerWheel<f64> {
+        self.omega_radps.zip(self.path_factors).map(|(w, f)| w / f)
+    }
+}
+
+/// Running mean and variance (Welford).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Welford {
+    /// Samples seen.
+    pub n: u64,
+    /// Mean.
+    pub mean: f64,
+    m2: f64,
+}
+
+impl Welford {
+    /// Adds a sample (non-finite samples are ignored).
+    pub fn add(&mut self, x: f64) {
+        if !x.is_finite() {
+            return;
+        }
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / self.n as f64;
+        self.m2 += d * (x - self.mean);
+    }
+
+    /// Sample variance (0 with fewer than two samples).
+    pub fn variance(&self) -> f64 {
+        if self.n < 2 {
+            0.0
+        } else {
+            self.m2 / (self.n - 1) as f64
+        }
+    }
+
+    /// The state as three numbers (for snapshots).
+    pub fn to_parts(&self) -> [f64; 3] {
+        [self.n as f64, self.mean, self.m2]
+    }
+
+    /// Rebuilds from [`to_parts`](Self::to_parts).
+    pub fn from_parts([n, mean, m2]: [f64; 3]) -> Self {
+        Welford {
+            n: if n.is_finite() && n >= 0.0 {
+                n as u64
+            } else {
+                0
+            },
+            mean,
+            m2,
+        }
+    }
+}
+
+/// Accumulates valid ticks into blocks of a given length of valid driving.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct BlockTimer {
+    /// Valid driving time in the current block, s.
+    pub elapsed_s: f64,
+    /// Ticks in the current block.
+    pub n: u64,
+    last_s: f64,
+    has_last: bool,
+}
+
+impl BlockTimer {
+    /// Counts a valid tick at `time_s`; returns the valid time since the previous valid
+    /// tick (0 for the first, or after more than 0.5 s).
+    pub fn tick(&mut self, time_s: f64) -> f64 {
+        let dt = if self.has_last {
+            time_s - self.last_s
+        } else {
+            0.0
+        };
+        let dt = if (0.0..=0.5).contains(&dt) { dt } else { 0.0 };
+        self.last_s = time_s;
+        self.has_last = true;
+        self.elapsed_s += dt;
+        self.n += 1;
+        dt
+    }
+
+    /// Whether the block is complete.
+    pub fn full(&self, block_s: f64) -> bool {
+        self.elapsed_s >= block_s && self.n >= 2
+    }
+
+    /// Starts a new block.
+    pub fn restart(&mut self) {
+        self.elapsed_s = 0.0;
+        self.n = 0;
+    }
+
+    /// Forgets the last tick (after a gap).
+    pub fn forget(&mut self) {
+        *self = BlockTimer::default();
+    }
+}

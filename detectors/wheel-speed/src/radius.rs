@@ -1,0 +1,666 @@
+//! Calibrated rolling-radius deviation: each wheel's rolling radius relative to the others,
+//! learned after a reset and compensated for cornering, traction slip and lateral load
+//! transfer; with GPS also the absolute radius, which reveals all four tyres.
+//!
+//! Per tick, with the cornering geometry divided out of the wheel speeds, the relative log
+//! radius of each wheel is `rho_i = ln(g_i / w_i) - mean_j ln(g_j / w_j)`. The detector works
+//! on three contrasts of it:
+//!
+//! - the side contrasts `c_F = rho_FL - rho_FR` and `c_R = rho_RL - rho_RR`: both wheels of
+//!   an axle carry the same drive torque, so traction slip cancels; what remains is the radius
+//!   change with lateral load transfer, and the driven axle's inner wheel slipping more under
+//!   traction in a turn, learned after a reset as `c = b + u a_y + q a_t a_y`
+//!   and then frozen;
+//! - the axle contrast `A = (rho_FL + rho_FR - rho_RL - rho_RR) / 2`, which carries the
+//!   driven wheels' slip: `A = b + s a_t`, with the tractive acceleration
+//!   `a_t = a_x + k_drag v^2 + k_roll` (the longitudinal accelerometer also feels the grade, as
+//!   the tyres do). The slip slope `s` depends on the road's friction, so it is tracked with a
+//!   forgetting factor while the intercept `b` at zero traction, the pure radius difference, is
+//!   compared with its value at the end of learning.
+//!
+//! Braking, slip control, hard acceleration, strong cornering and low speed are left out.
+//! Relative radii cannot see a change common to all four, so the detector takes the
+//! least-changed tyre as unchanged (`dr_i = e_i - max_j e_j`), which isolates one, two (axle,
+//! side, diagonal) or three deflated tyres. With GPS speed, the absolute radius of the
+//! reference (non-driven) wheels against the speed over ground fixes the common part, so all
+//! four show. Evidence per wheel is a Gaussian mean-shift log-likelihood ratio of the block
+//! radius decrease (`shift` against the edge of a tolerated band that covers load and
+//! warm-up); a -20 % tyre shrinks its rolling radius by about 0.5 %, 100 kg more on a corner
+//! by about as much, a passenger by 0.1-0.25 %.
+
+use alloc::vec::Vec;
+
+use itpms_core::{
+    ContextQuantity, Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
+    PerWheel, Rls, SignalId, SignalSet, StateReader, StateWriter, TickClock, Trapezoid,
+    Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+};
+use nalgebra::{SMatrix, SVector};
+use serde::{Deserialize, Serialize};
+
+use crate::geometry::VehicleGeometry;
+use crate::inputs::{BlockTimer, Welford, WheelInputs};
+
+/// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
+const AXLE_FLOOR: f64 = 0.001;
+/// Uncertainty of the axle contrast in a block that did not see it, fraction of radius.
+const AXLE_UNKNOWN: f64 = 0.02;
+/// Ticks over which wheel-speed noise stays correlated (road, wheel hop, encoder), about
+/// 0.1 s at the usual 12 ms tick.
+const TICK_CORRELATION: f64 = 8.0;
+
+/// Parameters of [`RadiusDeviation`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RadiusParams {
+    /// Vehicle geometry.
+    pub geometry: VehicleGeometry,
+    /// Lowest speed used, m/s.
+    pub min_speed_mps: f64,
+    /// Largest |longitudinal acceleration| used, m/s^2.
+    pub max_accel_long_mps2: f64,
+    /// Largest |lateral acceleration| used, m/s^2.
+    pub max_accel_lat_mps2: f64,
+    /// Largest |tractive acceleration x lateral acceleration| used, (m/s^2)^2: traction in a
+    /// turn makes the driven axle's wheels slip unequally and non-linearly.
+    pub max_combined_mps2_sq: f64,
+    /// Aerodynamic drag over mass, 1/m (`0.5 rho Cd A / m`).
+    pub drag_per_mass_per_m: f64,
+    /// Rolling resistance as an acceleration, m/s^2.
+    pub rolling_accel_mps2: f64,
+    /// Valid driving time to learn the tyres after a reset, s.
+    pub learn_s: f64,
+    /// Memory of the slip-slope tracking of the axle contrast, s of valid driving.
+    pub axle_memory_s: f64,
+    /// Largest |tractive acceleration| at which the axle contrast is monitored, m/s^2: the
+    /// slip, and its error when the friction changes, grow with it.
+    pub axle_max_traction_mps2: f64,
+    /// How long after signs of low friction (slip control, or driven wheels slipping more
+    /// than `slip_limit` beyond the learned slope) the detector waits, s.
+    pub low_friction_hold_s: f64,
+    /// Excess slip of the driven axle that means low friction (fraction).
+    pub slip_limit: f64,
+    /// Length of the evidence blocks, s of valid driving.
+    pub block_s: f64,
+    /// Radius decrease still taken as nominal: load, warm-up and model error (fraction;
+    /// 0.002 is about -8 % pressure or 120 kg on one corner).
+    pub tolerance: f64,
+    /// Radius decrease the test is designed for (fraction; 0.005 is about -20 % pressure).
+    pub shift: f64,
+    /// Least block standard deviation assumed, fraction of radius.
+    pub sigma_floor: f64,
+    /// Time constant of the smoothed radius estimates, s.
+    pub smoothing_s: f64,
+    /// Relative radius change per relative pressure change (0.025: -0.5 % at -20 %).
+    pub radius_per_pressure: f64,
+    /// Use GPS speed for the absolute radius when it is available.
+    pub use_gps: bool,
+    /// Time constant of the GPS absolute-radius estimate, s.
+    pub gps_smoothing_s: f64,
+    /// GPS fixes needed before the absolute radius is used.
+    pub gps_min_fixes: u64,
+    /// CUSUM threshold of the detector's own decision.
+    pub cusum_threshold: f64,
+}
+
+impl Default for RadiusParams {
+    fn default() -> Self {
+        RadiusParams {
+            geometry: VehicleGeometry::default(),
+            min_speed_mps: 30.0 / 3.6,
+            max_accel_long_mps2: 1.5,
+            max_accel_lat_mps2: 3.0,
+            max_combined_mps2_sq: 0.6,
+            drag_per_mass_per_m: 0.5 * 1.2 * 0.68 / 1580.0,
+            rolling_accel_mps2: 0.012 * 9.81,
+            learn_s: 600.0,
+            axle_memory_s: 60.0,
+            axle_max_traction_mps2: 0.6,
+            low_friction_hold_s: 600.0,
+            slip_limit: 0.01,
+            block_s: 1.0,
+            tolerance: 0.002,
+            shift: 0.005,
+            sigma_floor: 0.0008,
+            smoothing_s: 120.0,
+            radius_per_pressure: 0.025,
+            use_gps: true,
+            gps_smoothing_s: 300.0,
+            gps_min_fixes: 600,
+            cusum_threshold: 60.0,
+        }
+    }
+}
+
+impl RadiusParams {
+    /// Checks the parameters and builds the detector.
+    pub fn build(self) -> Result<RadiusDeviation, Error> {
+        self.geometry.check()?;
+        Error::check_positive("min_speed_mps", self.min_speed_mps)?;
+        Error::check_positive("max_accel_long_mps2", self.max_accel_long_mps2)?;
+        Error::check_positive("max_accel_lat_mps2", self.max_accel_lat_mps2)?;
+        Error::check_positive("max_combined_mps2_sq", self.max_combined_mps2_sq)?;
+        Error::check_range("drag_per_mass_per_m", self.drag_per_mass_per_m, 0.0, 0.01)?;
+        Error::check_range("rolling_accel_mps2", self.rolling_accel_mps2, 0.0, 2.0)?;
+        Error::check_positive("learn_s", self.learn_s)?;
+        Error::check_positive("axle_memory_s", self.axle_memory_s)?;
+        Error::check_positive("axle_max_traction_mps2", self.axle_max_traction_mps2)?;
+        Error::check_range("low_friction_hold_s", self.low_friction_hold_s, 0.0, 1e6)?;
+        Error::check_positive("slip_limit", self.slip_limit)?;
+        Error::check_range("block_s", self.block_s, 0.05, 60.0)?;
+        Error::check_range("tolerance", self.tolerance, 0.0, 0.05)?;
+        Error::check_range("shift", self.shift, self.tolerance + 1e-6, 0.1)?;
+        Error::check_positive("sigma_floor", self.sigma_floor)?;
+        Error::check_positive("smoothing_s", self.smoothing_s)?;
+        Error::check_positive("radius_per_pressure", self.radius_per_pressure)?;
+        Error::check_positive("gps_smoothing_s", self.gps_smoothing_s)?;
+        let cusum = Cusum::new(self.cusum_threshold)?;
+        let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
+        let axle = Rls::new(SVector::zeros(), 1.0, 1.0)?;
+        let zone = OperatingZone::new()
+            .with_range(
+                ContextQuantity::SpeedMps,
+                Trapezoid::at_least(self.min_speed_mps * 0.8, self.min_speed_mps)?,
+            )
+            .with_range(
+                ContextQuantity::AccelLongMps2,
+                Trapezoid::at_most(self.max_accel_long_mps2, self.max_accel_long_mps2 * 1.3)?,
+            )
+            .with_range(
+                ContextQuantity::AccelLatMps2,
+                Trapezoid::at_most(self.max_accel_lat_mps2, self.max_accel_lat_mps2 * 1.3)?,
+            )
+            .requiring(SignalSet::of(&[SignalId::WheelSpeed, SignalId::AccelLong]))
+            .with_braking_factor(0.0)
+            .with_slipping_factor(0.0);
+        Ok(RadiusDeviation {
+            params: self,
+            zone,
+            clock: TickClock::new(0.5),
+            learned_s: 0.0,
+            side: [side; 2],
+            axle,
+            axle_baseline: 0.0,
+            slope_baseline: 0.0,
+            block_traction2: 0.0,
+            block: BlockTimer::default(),
+            block_side: [0.0; 2],
+            block_axle: 0.0,
+            block_axle_n: 0,
+            block_moments: PerWheel::splat(Welford::default()),
+            axle_running: [0.0; 2],
+            side_sd: [Welford::default(); 2],
+            axle_sd_blocks: Welford::default(),
+            smoothed: PerWheel::splat(0.0),
+            smoothed_init: false,
+            gps_baseline: Welford::default(),
+            gps_dev: 0.0,
+            gps_fixes: 0,
+            gps_last_s: f64::NEG_INFINITY,
+            low_friction_until_s: f64::NEG_INFINITY,
+            slip_excess: 0.0,
+            excess_time_s: f64::NEG_INFINITY,
+            last_contrasts: [0.0; 3],
+            cusum: PerWheel::splat(cusum),
+        })
+    }
+}
+
+/// The radius-deviation detector; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct RadiusDeviation {
+    params: RadiusParams,
+    zone: OperatingZone,
+    clock: TickClock,
+    learned_s: f64,
+    /// Side-contrast models, front and rear (frozen after learning).
+    side: [Rls<3>; 2],
+    /// Axle-contrast model `[intercept, slip slope]` (tracked with forgetting).
+    axle: Rls<2>,
+    axle_baseline: f64,
+    /// Slip slope at the end of learning.
+    slope_baseline: f64,
+    /// Sum of the squared tractive acceleration over the block.
+    block_traction2: f64,
+    block: BlockTimer,
+    block_side: [f64; 2],
+    block_axle: f64,
+    block_axle_n: u64,
+    block_moments: PerWheel<Welford>,
+    /// Running mean and variance of the axle block residuals (friction changes show here).
+    axle_running: [f64; 2],
+    /// Spread of the side-contrast block residuals at the end of learning.
+    side_sd: [Welford; 2],
+    /// Spread of the axle-contrast block residuals at the end of learning.
+    axle_sd_blocks: Welford,
+    smoothed: PerWheel<f64>,
+    smoothed_init: bool,
+    gps_baseline: Welford,
+    gps_dev: f64,
+    gps_fixes: u64,
+    gps_last_s: f64,
+    low_friction_until_s: f64,
+    slip_excess: f64,
+    excess_time_s: f64,
+    last_contrasts: [f64; 3],
+    cusum: PerWheel<Cusum>,
+}
+
+/// Per-wheel relative residuals from the contrasts (they sum to zero).
+fn wheels_from_contrasts(front: f64, rear: f64, axle: f64) -> PerWheel<f64> {
+    PerWheel::new(
+        0.5 * (axle + front),
+        0.5 * (axle - front),
+        0.5 * (-axle + rear),
+        0.5 * (-axle - rear),
+    )
+}
+
+impl RadiusDeviation {
+    /// The detector with default parameters.
+    pub fn new() -> Result<Self, Error> {
+        RadiusParams::default().build()
+    }
+
+    /// Whether the tyres have been learned since the last reset.
+    pub fn learned(&self) -> bool {
+        self.learned_s >= self.params.learn_s
+    }
+
+    /// Wheels whose CUSUM is in alarm: the detector's own decision.
+    pub fn alarm(&self) -> WheelSet {
+        Wheel::ALL
+            .into_iter()
+            .filter(|&w| self.cusum[w].alarm())
+            .fold(WheelSet::EMPTY, WheelSet::with)
+    }
+
+    /// Whether the absolute (GPS) radius is in use.
+    pub fn absolute(&self) -> bool {
+        self.params.use_gps && self.gps_fixes >= self.params.gps_min_fixes
+    }
+
+    /// Smoothed radius change of each wheel since the reset (fraction; negative = smaller).
+    pub fn radius_change(&self) -> PerWheel<f64> {
+        let offset = self.offset();
+        self.smoothed.map(|m| m + offset)
+    }
+
+    /// Estimated relative pressure change of each wheel (-0.2 = 20 % less).
+    pub fn pressure_change(&self) -> PerWheel<f64> {
+        self.radius_change()
+            .map(|r| r / self.params.radius_per_pressure)
+    }
+
+    /// What is added to a relative residual to make it a radius change.
+    fn offset(&self) -> f64 {
+        if self.absolute() {
+            let [a, b] = self.params.geometry.reference_wheels();
+            self.gps_dev - 0.5 * (self.smoothed[a] + self.smoothed[b])
+        } else {
+            -Wheel::ALL
+                .iter()
+                .map(|&w| self.smoothed[w])
+                .fold(f64::NEG_INFINITY, f64::max)
+        }
+    }
+
+    /// The latest block's side contrasts (front, rear) and the axle intercept change, as
+    /// residuals against the learned model (fractions of radius): for diagnostics.
+    pub fn contrasts(&self) -> [f64; 3] {
+        self.last_contrasts
+    }
+}
+
+impl Detector for RadiusDeviation {
+    fn name(&self) -> &str {
+        "radius-deviation"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn zone(&self) -> &OperatingZone {
+        &self.zone
+    }
+
+    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
+        let p = self.params;
+        if let Err(reason) = self.clock.advance(sample.time_s) {
+            if reason == Unavailable::TimeGap {
+                self.block.forget();
+                self.block_side = [0.0; 2];
+                self.block_axle = 0.0;
+                self.block_axle_n = 0;
+                self.block_moments = PerWheel::splat(Welford::default());
+                self.block_traction2 = 0.0;
+            }
+            return Evidence::unavailable(reason);
+        }
+        let inputs = match WheelInputs::read(sample, &p.geometry, p.min_speed_mps) {
+            Ok(i) => i,
+            Err(reason) => return Evidence::unavailable(reason),
+        };
+        let Some(a_x) = sample.accel_long_mps2.finite() else {
+            return Evidence::unavailable(if sample.accel_long_mps2.is_present() {
+                Unavailable::InvalidSignal(SignalId::AccelLong)
+            } else {
+                Unavailable::MissingSignal(SignalId::AccelLong)
+            });
+        };
+        let v = inputs.speed_mps;
+        let a_y = v * inputs.yaw_radps;
+        let a_t = a_x + p.drag_per_mass_per_m * v * v + p.rolling_accel_mps2;
+        // Slip control means low friction: the driven wheels' slip stops following the
+        // learned slope for a while.
+        if sample.abs_active.get() == Some(true) || sample.esc_active.get() == Some(true) {
+            self.low_friction_until_s = sample.time_s + p.low_friction_hold_s;
+        }
+        if sample.braking_or_slip_control()
+            || libm::fabs(a_x) > p.max_accel_long_mps2
+            || libm::fabs(a_y) > p.max_accel_lat_mps2
+            || libm::fabs(a_t * a_y) > p.max_combined_mps2_sq
+        {
+            return Evidence::unavailable(Unavailable::OutsideConditions);
+        }
+        let log_r = inputs.compensated().map(|w| -libm::log(w));
+        let contrast = [log_r.fl - log_r.fr, log_r.rl - log_r.rr];
+        let axle = 0.5 * (log_r.fl + log_r.fr - log_r.rl - log_r.rr);
+        // The less loaded wheel of the driven axle slips more under traction in a turn.
+        let phi_side = SVector::from([1.0, a_y, a_t * a_y]);
+        let phi_axle = SVector::from([1.0, a_t]);
+        // Driven wheels slipping far beyond the learned slope (ice, snow) also mean low
+        // friction.
+        if self.learned() {
+            // Filtered over about 3 s, so that single rough ticks do not count.
+            let excess = axle - self.axle_baseline - self.slope_baseline * a_t;
+            let since = (sample.time_s - self.excess_time_s).clamp(0.0, 0.5);
+            self.excess_time_s = sample.time_s;
+            self.slip_excess += (since / 3.0).min(1.0) * (excess - self.slip_excess);
+            if libm::fabs(self.slip_excess) > p.slip_limit {
+                self.low_friction_until_s = sample.time_s + p.low_friction_hold_s;
+            }
+        }
+        if sample.time_s < self.low_friction_until_s {
+            return Evidence::unavailable(Unavailable::OutsideConditions);
+        }
+        let dt = self.block.tick(sample.time_s);
+
+        // GPS: absolute radius of the reference wheels against the speed over ground.
+        let [ra, rb] = p.geometry.reference_wheels();
+        let gps_log = sample
+            .gps_speed_mps
+            .finite()
+            .filter(|&g| p.use_gps && g > p.min_speed_mps && libm::fabs(a_x) < 0.5)
+            .map(|g| libm::log(g) + 0.5 * (log_r[ra] + log_r[rb]));
+
+        if !self.learned() {
+            self.learned_s += dt;
+            for (m, c) in self.side.iter_mut().zip(contrast) {
+                m.update(&phi_side, c);
+            }
+            self.axle.update(&phi_axle, axle);
+            if let Some(g) = gps_log {
+                self.gps_baseline.add(g);
+            }
+            // Residual blocks of the last third of learning give the block spread.
+            if self.block.full(p.block_s) {
+                if self.learned_s > p.learn_s * 2.0 / 3.0 {
+                    let n = self.block.n as f64;
+                    for (sd, sum) in self.side_sd.iter_mut().zip(self.block_side) {
+                        sd.add(sum / n);
+                    }
+                    self.axle_sd_blocks.add(self.block_axle / n);
+                }
+                self.block.restart();
+                self.block_side = [0.0; 2];
+                self.block_axle = 0.0;
+                self.block_axle_n = 0;
+                self.block_moments = PerWheel::splat(Welford::default());
+                self.block_traction2 = 0.0;
+            }
+            for ((sum, m), c) in self.block_side.iter_mut().zip(&self.side).zip(contrast) {
+                *sum += c - phi_side.dot(m.theta());
+            }
+            self.block_axle += axle - phi_axle.dot(self.axle.theta());
+            if self.learned() {
+                // Monitoring starts with a fresh block.
+                self.block.restart();
+                self.block_side = [0.0; 2];
+                self.block_axle = 0.0;
+                self.block_axle_n = 0;
+                self.block_moments = PerWheel::splat(Welford::default());
+                self.block_traction2 = 0.0;
+                // From here on the axle model forgets, so that its slip slope follows the
+                // road's friction; its intercept is compared with this baseline.
+                self.axle_baseline = self.axle.theta()[0];
+                self.slope_baseline = self.axle.theta()[1];
+                let ticks = p.axle_memory_s / 0.012;
+                if let Ok(tracking) = Rls::new(*self.axle.theta(), 1.0, 1.0 - 1.0 / ticks) {
+                    let cov = *self.axle.covariance();
+                    let mut tracking = tracking;
+                    if tracking.set(*self.axle.theta(), cov).is_ok() {
+                        self.axle = tracking;
+                    }
+                }
+            }
+            return Evidence::unavailable(Unavailable::Learning);
+        }
+
+        if let Some(g) = gps_log
+            && self.gps_baseline.n > 0
+        {
+            // The mean of the first fixes, then an exponential average in time.
+            let dev = g - self.gps_baseline.mean;
+            let since = sample.time_s - self.gps_last_s;
+            self.gps_last_s = sample.time_s;
+            self.gps_fixes += 1;
+            let k = if self.gps_fixes <= p.gps_min_fixes {
+                1.0 / self.gps_fixes as f64
+            } else {
+                (since.clamp(0.0, 1.0) / p.gps_smoothing_s).min(1.0)
+            };
+            self.gps_dev += k * (dev - self.gps_dev);
+        }
+        self.axle.update(&phi_axle, axle);
+        let mut axle_residual = 0.0;
+        if libm::fabs(a_t) <= p.axle_max_traction_mps2 {
+            axle_residual = axle - self.axle_baseline - self.slope_baseline * a_t;
+            self.block_axle += axle_residual;
+            self.block_axle_n += 1;
+            self.block_traction2 += a_t * a_t;
+        }
+        let mut side_residual = [0.0; 2];
+        for (((sum, m), c), r) in self
+            .block_side
+            .iter_mut()
+            .zip(&self.side)
+            .zip(contrast)
+            .zip(side_residual.iter_mut())
+        {
+            *r = c - phi_side.dot(m.theta());
+            *sum += *r;
+        }
+        // Tick-to-tick spread within the block (rough roads, cobbles).
+        let [rf, rr] = side_residual;
+        let tick = wheels_from_contrasts(rf, rr, axle_residual);
+        for w in Wheel::ALL {
+            self.block_moments[w].add(tick[w]);
+        }
+        if !self.block.full(p.block_s) {
+            return Evidence::available(1.0);
+        }
+        let n = self.block.n as f64;
+        let [front, rear] = self.block_side.map(|s| s / n);
+        let elapsed = self.block.elapsed_s;
+        self.block.restart();
+        self.block_side = [0.0; 2];
+        let axle_n = self.block_axle_n;
+        let axle_change = if axle_n > 0 {
+            self.block_axle / axle_n as f64
+        } else {
+            0.0
+        };
+        self.block_axle = 0.0;
+        self.block_axle_n = 0;
+        self.last_contrasts = [front, rear, axle_change];
+        let block_mean = wheels_from_contrasts(front, rear, axle_change);
+        let k = (elapsed / p.smoothing_s).min(1.0);
+        for w in Wheel::ALL {
+            self.smoothed[w] = if self.smoothed_init {
+                self.smoothed[w] + k * (block_mean[w] - self.smoothed[w])
+            } else {
+                block_mean[w]
+            };
+        }
+        self.smoothed_init = true;
+        let offset = self.offset();
+        // The slip slope follows the friction; while it differs from the learned one, the
+        // intercept is only as good as the slope change times the traction it was seen at.
+        let traction_rms = libm::sqrt(self.block_traction2 / axle_n.max(1) as f64);
+        self.block_traction2 = 0.0;
+        let slope_error = (self.axle.theta()[1] - self.slope_baseline) * traction_rms;
+        // A block without low-traction driving says nothing about the axle contrast.
+        let axle_var = if axle_n == 0 {
+            AXLE_UNKNOWN * AXLE_UNKNOWN
+        } else {
+            // Block-to-block wander of the axle residual around its own running mean, as on
+            // roads whose friction keeps changing.
+            let [mean, var] = &mut self.axle_running;
+            let k_mean = (elapsed / 60.0).min(1.0);
+            let k_var = (elapsed / 300.0).min(1.0);
+            *mean += k_mean * (axle_change - *mean);
+            let d = axle_change - *mean;
+            *var += k_var * (d * d - *var);
+            self.axle_sd_blocks.variance().max(*var)
+                + slope_error * slope_error
+                + AXLE_FLOOR * AXLE_FLOOR
+        };
+        let moments = self.block_moments;
+        self.block_moments = PerWheel::splat(Welford::default());
+        let mut e = Evidence::available(1.0);
+        for w in Wheel::ALL {
+            let side_sd = self
+                .side_sd
+                .get(usize::from(w.axle() == itpms_core::Axle::Rear));
+            let side_var = side_sd.map_or(0.0, Welford::variance);
+            // The block mean of correlated ticks: about one independent value per
+            // `TICK_CORRELATION` ticks.
+            let within = moments[w].variance() * TICK_CORRELATION / n;
+            let sigma =
+                libm::sqrt((0.25 * side_var + 0.25 * axle_var).max(within)).max(p.sigma_floor);
+            let decrease = -(block_mean[w] + offset);
+            // Decrease `shift` against the edge of the tolerated band.
+            let llr = gaussian_shift_llr(decrease - p.tolerance, p.shift - p.tolerance, sigma);
+            self.cusum[w].update(llr, sample.time_s);
+            e.add(w, Hypothesis::Deflation, llr);
+            e.set_magnitude(
+                w,
+                Hypothesis::Deflation,
+                Magnitude {
+                    relative_change: (self.smoothed[w] + offset) / p.radius_per_pressure,
+                    sd: sigma / p.radius_per_pressure,
+                },
+            );
+        }
+        e
+    }
+
+    fn reset(&mut self) {
+        if let Ok(fresh) = RadiusParams::build(self.params) {
+            *self = fresh;
+        }
+    }
+
+    fn snapshot(&self, out: &mut Vec<u8>) {
+        let mut w = StateWriter::new(out);
+        w.f64(self.learned_s);
+        for m in &self.side {
+            w.f64s(m.theta().as_slice()).f64s(m.covariance().as_slice());
+        }
+        w.f64s(self.axle.theta().as_slice())
+            .f64s(self.axle.covariance().as_slice())
+            .f64(self.axle_baseline)
+            .f64(self.slope_baseline)
+            .f64s(&self.axle_sd_blocks.to_parts());
+        for s in &self.side_sd {
+            w.f64s(&s.to_parts());
+        }
+        w.f64s(&self.smoothed.into_array())
+            .bool(self.smoothed_init)
+            .f64s(&self.gps_baseline.to_parts())
+            .f64(self.gps_dev)
+            .u64(self.gps_fixes)
+            .f64(self.gps_last_s);
+        for (_, c) in self.cusum.iter() {
+            w.f64(c.statistic()).f64(c.change_time_s());
+        }
+    }
+
+    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
+        let mut r = StateReader::new("radius-deviation", state);
+        let mut next = self.clone();
+        next.learned_s = r.f64()?;
+        for m in &mut next.side {
+            let mut theta = [0.0; 3];
+            let mut cov = [0.0; 9];
+            r.f64s(&mut theta)?;
+            r.f64s(&mut cov)?;
+            m.set(SVector::from(theta), SMatrix::from_column_slice(&cov))?;
+        }
+        let mut theta = [0.0; 2];
+        let mut cov = [0.0; 4];
+        r.f64s(&mut theta)?;
+        r.f64s(&mut cov)?;
+        if next.learned() {
+            let ticks = next.params.axle_memory_s / 0.012;
+            next.axle = Rls::new(SVector::from(theta), 1.0, 1.0 - 1.0 / ticks)?;
+        }
+        next.axle
+            .set(SVector::from(theta), SMatrix::from_column_slice(&cov))?;
+        next.axle_baseline = r.f64()?;
+        next.slope_baseline = r.f64()?;
+        let mut parts = [0.0; 3];
+        r.f64s(&mut parts)?;
+        next.axle_sd_blocks = Welford::from_parts(parts);
+        for s in &mut next.side_sd {
+            r.f64s(&mut parts)?;
+            *s = Welford::from_parts(parts);
+        }
+        let mut smoothed = [0.0; 4];
+        r.f64s(&mut smoothed)?;
+        next.smoothed = PerWheel::from_array(smoothed);
+        next.smoothed_init = r.bool()?;
+        r.f64s(&mut parts)?;
+        next.gps_baseline = Welford::from_parts(parts);
+        next.gps_dev = r.f64()?;
+        next.gps_fixes = r.u64()?;
+        next.gps_last_s = r.f64()?;
+        for w in Wheel::ALL {
+            let (s, t) = (r.f64()?, r.f64()?);
+            next.cusum[w].restore(s, t)?;
+        }
+        r.finish()?;
+        if !(next.learned_s.is_finite()
+            && next.gps_dev.is_finite()
+            && next.axle_baseline.is_finite())
+            || next.smoothed.iter().any(|(_, x)| !x.is_finite())
+        {
+            return Err(Error::Snapshot {
+                detector: "radius-deviation".into(),
+                reason: "state holds a non-finite value".into(),
+            });
+        }
+        next.block.forget();
+        next.block_side = [0.0; 2];
+        next.block_axle = 0.0;
+        next.block_axle_n = 0;
+        next.block_moments = PerWheel::splat(Welford::default());
+        next.axle_running = [0.0; 2];
+        next.block_traction2 = 0.0;
+        next.clock.reset();
+        *self = next;
+        Ok(())
+    }
+}

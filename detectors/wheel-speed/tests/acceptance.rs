@@ -1,0 +1,258 @@
+//! Acceptance of the wheel-speed detectors on simulated drives (default vehicle, R141 test
+//! drive: rural and motorway at 40-130 km/h on roads A-C). The heavy Monte Carlo runs are
+//! ignored in the default test run:
+//! `cargo test --release -p itpms-wheel-speed --test acceptance -- --include-ignored --nocapture`.
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
+
+mod common;
+
+use common::{Outcome, par_map, run};
+use itpms_core::{PerWheel, Wheel, WheelSet};
+use itpms_sim::{Cycle, Fault, SimConfig};
+use itpms_wheel_speed::{BetaComparator, RadiusDeviation, RadiusParams, beta};
+
+/// Deflation starts here, after the 20 min warm soak (the detector learns in the first 10).
+const FAULT_AT_S: f64 = 1200.0;
+const RAMP_S: f64 = 60.0;
+
+fn deflation(wheels: WheelSet, pct: f64) -> Fault {
+    format!("puncture:{wheels}:-{pct}%@{FAULT_AT_S}s/{RAMP_S}s")
+        .parse()
+        .unwrap()
+}
+
+/// Beta on ideal inputs: thesis Table 5.11 (a -20 % tyre taken as +20 % angular speed).
+#[test]
+fn beta_reproduces_table_5_11() {
+    let s = |set: &[Wheel]| PerWheel::from_fn(|w| if set.contains(&w) { 1.2 } else { 1.0 });
+    let rows = [
+        ("all nominal", s(&[]), 0.0),
+        ("single", s(&[Wheel::FL]), 0.19),
+        ("diagonal pair", s(&[Wheel::FL, Wheel::RR]), 0.36),
+        ("same axle", s(&[Wheel::FL, Wheel::FR]), 0.0),
+        ("same side", s(&[Wheel::FL, Wheel::RL]), 0.0),
+        ("all four", s(&Wheel::ALL), 0.0),
+    ];
+    for (name, omega, table) in rows {
+        let b = beta(&omega);
+        println!("Table 5.11 {name:>13}: beta {b:.4} (thesis {table})");
+        // The thesis prints two decimals: 0.2/1.05 = 0.1905, 0.4/1.1 = 0.3636.
+        assert!((b - table).abs() < 0.005, "{name}: {b}");
+    }
+}
+
+fn beta_run(cfg: SimConfig) -> Outcome {
+    let mut d = BetaComparator::new().unwrap();
+    run(cfg, &mut d, |d| d.alarm(), FAULT_AT_S)
+}
+
+#[test]
+fn beta_sees_a_single_tyre_and_misses_the_axle_pair() {
+    let base = SimConfig::new(Cycle::Regulation, FAULT_AT_S + RAMP_S + 600.0, 21);
+    let configs = vec![
+        base.clone()
+            .with_fault(deflation(WheelSet::single(Wheel::FL), 20.0)),
+        base.clone()
+            .with_fault(deflation(WheelSet::of(&[Wheel::RL, Wheel::RR]), 45.0)),
+        base.clone()
+            .with_fault(deflation(WheelSet::of(&[Wheel::RL, Wheel::RR]), 20.0)),
+        base.clone(),
+    ];
+    let out = par_map(&configs, |c| beta_run(c.clone()));
+    let single = &out[0];
+    println!("beta, -20 % FL: first alarm {:?}", single.first_alarm);
+    let (t, set) = single.first_alarm.unwrap();
+    assert!(t - FAULT_AT_S - RAMP_S < 600.0);
+    assert!(
+        set.contains(Wheel::FL),
+        "the alarm names the diagonal holding FL: {set}"
+    );
+    for (o, name) in [
+        (&out[1], "-45 % both rears"),
+        (&out[2], "-20 % both rears"),
+        (&out[3], "fault-free"),
+    ] {
+        println!("beta, {name}: first alarm {:?}", o.first_alarm);
+        assert!(o.first_alarm.is_none(), "{name}");
+    }
+}
+
+fn radius_run(cfg: SimConfig, use_gps: bool) -> Outcome {
+    let mut d = RadiusParams {
+        use_gps,
+        ..RadiusParams::default()
+    }
+    .build()
+    .unwrap();
+    run(cfg, &mut d, RadiusDeviation::alarm, 0.0)
+}
+
+/// Share of runs detected within `limit_s` of the end of the ramp whose alarm set at the
+/// limit (the end of the run) is exactly the deflated set, with no alarm before the fault;
+/// the detection times; the runs that alarmed before the fault.
+fn score(out: &[Outcome], truth: &[WheelSet], limit_s: f64) -> (f64, Vec<f64>, usize) {
+    let mut ok = 0;
+    let mut times = Vec::new();
+    let mut early = 0;
+    for (o, t) in out.iter().zip(truth) {
+        if let Some((at, _)) = o.first_alarm {
+            if at < FAULT_AT_S {
+                early += 1;
+                continue;
+            }
+            let delay = at - FAULT_AT_S - RAMP_S;
+            if delay <= limit_s && o.final_alarm == *t {
+                ok += 1;
+                times.push(delay.max(0.0));
+            }
+        }
+    }
+    times.sort_by(f64::total_cmp);
+    (ok as f64 / out.len() as f64, times, early)
+}
+
+fn median(v: &[f64]) -> f64 {
+    v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+}
+
+#[test]
+#[ignore]
+fn radius_deviation_isolates_any_single_tyre_within_10_min() {
+    let cases: Vec<(SimConfig, WheelSet)> = (0..40)
+        .map(|i| {
+            let w = Wheel::ALL[i % 4];
+            let cfg = SimConfig::new(
+                Cycle::Regulation,
+                FAULT_AT_S + RAMP_S + 600.0,
+                1000 + i as u64,
+            )
+            .with_fault(deflation(WheelSet::single(w), 20.0));
+            (cfg, WheelSet::single(w))
+        })
+        .collect();
+    let out = par_map(&cases, |(c, _)| radius_run(c.clone(), false));
+    let truth: Vec<WheelSet> = cases.iter().map(|c| c.1).collect();
+    let (rate, times, early) = score(&out, &truth, 600.0);
+    println!(
+        "RadiusDeviation, -20 % single tyre, 40 runs: {:.1} % detected and isolated within 10 min, median {:.0} s, max {:.0} s, {early} alarms before the fault",
+        rate * 100.0,
+        median(&times),
+        times.last().copied().unwrap_or(f64::NAN)
+    );
+    assert!(rate >= 0.95);
+}
+
+#[test]
+#[ignore]
+fn radius_deviation_isolates_two_tyre_patterns() {
+    let patterns = [
+        ("axle", WheelSet::of(&[Wheel::FL, Wheel::FR])),
+        ("axle", WheelSet::of(&[Wheel::RL, Wheel::RR])),
+        ("side", WheelSet::of(&[Wheel::FL, Wheel::RL])),
+        ("side", WheelSet::of(&[Wheel::FR, Wheel::RR])),
+        ("diagonal", WheelSet::of(&[Wheel::FL, Wheel::RR])),
+        ("diagonal", WheelSet::of(&[Wheel::FR, Wheel::RL])),
+    ];
+    for kind in ["axle", "side", "diagonal"] {
+        let cases: Vec<(SimConfig, WheelSet)> = patterns
+            .iter()
+            .filter(|(k, _)| *k == kind)
+            .flat_map(|&(_, set)| {
+                (0..10).map(move |i| {
+                    let cfg = SimConfig::new(
+                        Cycle::Regulation,
+                        FAULT_AT_S + RAMP_S + 600.0,
+                        2000 + set.bits() as u64 * 100 + i,
+                    )
+                    .with_fault(deflation(set, 20.0));
+                    (cfg, set)
+                })
+            })
+            .collect();
+        let out = par_map(&cases, |(c, _)| radius_run(c.clone(), false));
+        let truth: Vec<WheelSet> = cases.iter().map(|c| c.1).collect();
+        let (rate, times, early) = score(&out, &truth, 600.0);
+        println!(
+            "RadiusDeviation, -20 % {kind} pair, {} runs: {:.1} % isolated within 10 min, median {:.0} s, {early} alarms before the fault",
+            cases.len(),
+            rate * 100.0,
+            median(&times)
+        );
+        assert!(rate >= 0.90, "{kind}");
+    }
+}
+
+#[test]
+#[ignore]
+fn radius_deviation_with_gps_sees_all_four_within_60_min() {
+    let cases: Vec<SimConfig> = (0..20)
+        .map(|i| {
+            SimConfig::new(Cycle::Regulation, FAULT_AT_S + RAMP_S + 3600.0, 3000 + i)
+                .with_fault(deflation(WheelSet::ALL, 20.0))
+        })
+        .collect();
+    let out = par_map(&cases, |c| radius_run(c.clone(), true));
+    let truth = vec![WheelSet::ALL; cases.len()];
+    let (rate, times, early) = score(&out, &truth, 3600.0);
+    println!(
+        "RadiusDeviation with GPS, all four -20 %, 20 runs: {:.1} % detected within 60 min, median {:.0} s, {early} alarms before the fault",
+        rate * 100.0,
+        median(&times)
+    );
+    assert!(rate >= 0.90);
+}
+
+/// 50 fault-free hours: every cycle, passengers and luggage added and taken out at stops,
+/// and a tyre change followed by a reset.
+fn fault_free_hours() -> Vec<SimConfig> {
+    let cycles = [
+        Cycle::Mixed,
+        Cycle::Regulation,
+        Cycle::Mountain,
+        Cycle::Winter,
+        Cycle::Urban,
+        Cycle::Rural,
+        Cycle::Motorway,
+    ];
+    (0..25)
+        .map(|i| {
+            let mut cfg = SimConfig::new(cycles[i % cycles.len()], 7200.0, 5000 + i as u64);
+            let events = match i % 5 {
+                0 => vec![
+                    "load:+75kg:rear@1800s",
+                    "load:+75kg:front@3600s",
+                    "load:-75kg:rear@5400s",
+                ],
+                1 => vec!["load:+40kg:trunk@2400s", "load:+75kg:rear@4000s"],
+                2 => vec!["tyre-change:all@3000s"],
+                3 => vec!["load:+150kg:rear@2000s", "load:-150kg:rear@5000s"],
+                _ => vec!["ignition-off@3600s/10min"],
+            };
+            for e in events {
+                cfg = cfg.with_fault(e.parse().unwrap());
+            }
+            cfg
+        })
+        .collect()
+}
+
+#[test]
+#[ignore]
+fn radius_deviation_has_no_false_detection_in_50_fault_free_hours() {
+    let cases = fault_free_hours();
+    for use_gps in [false, true] {
+        let out = par_map(&cases, |c| radius_run(c.clone(), use_gps));
+        let hours: f64 = cases.iter().map(|c| c.duration_s).sum::<f64>() / 3600.0;
+        let driving: f64 = out.iter().map(|o| o.driving_s).sum::<f64>() / 3600.0;
+        let alarms: Vec<_> = out
+            .iter()
+            .zip(&cases)
+            .filter_map(|(o, c)| o.first_alarm.map(|a| (c.cycle, c.seed, a)))
+            .collect();
+        println!(
+            "RadiusDeviation (gps: {use_gps}), {hours:.0} fault-free hours ({driving:.1} h driving): {} false detections {alarms:?}",
+            alarms.len()
+        );
+        assert!(alarms.is_empty());
+    }
+}
