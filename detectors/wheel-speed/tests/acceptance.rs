@@ -4,10 +4,8 @@
 //! `cargo test --release -p itpms-wheel-speed --test acceptance -- --include-ignored --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
-mod common;
-
-use common::{Outcome, par_map, run};
 use itpms_core::{PerWheel, Wheel, WheelSet};
+use itpms_sim::harness::{Outcome, fault_free_hours, par_map, run_detector, score};
 use itpms_sim::{Cycle, Fault, SimConfig};
 use itpms_wheel_speed::{BetaComparator, RadiusDeviation, RadiusParams, beta};
 
@@ -43,7 +41,7 @@ fn beta_reproduces_table_5_11() {
 
 fn beta_run(cfg: SimConfig) -> Outcome {
     let mut d = BetaComparator::new().unwrap();
-    run(cfg, &mut d, |d| d.alarm(), FAULT_AT_S)
+    run_detector(cfg, &mut d, |d| d.alarm(), FAULT_AT_S).unwrap()
 }
 
 #[test]
@@ -84,31 +82,7 @@ fn radius_run(cfg: SimConfig, use_gps: bool) -> Outcome {
     }
     .build()
     .unwrap();
-    run(cfg, &mut d, RadiusDeviation::alarm, 0.0)
-}
-
-/// Share of runs detected within `limit_s` of the end of the ramp whose alarm set at the
-/// limit (the end of the run) is exactly the deflated set, with no alarm before the fault;
-/// the detection times; the runs that alarmed before the fault.
-fn score(out: &[Outcome], truth: &[WheelSet], limit_s: f64) -> (f64, Vec<f64>, usize) {
-    let mut ok = 0;
-    let mut times = Vec::new();
-    let mut early = 0;
-    for (o, t) in out.iter().zip(truth) {
-        if let Some((at, _)) = o.first_alarm {
-            if at < FAULT_AT_S {
-                early += 1;
-                continue;
-            }
-            let delay = at - FAULT_AT_S - RAMP_S;
-            if delay <= limit_s && o.final_alarm == *t {
-                ok += 1;
-                times.push(delay.max(0.0));
-            }
-        }
-    }
-    times.sort_by(f64::total_cmp);
-    (ok as f64 / out.len() as f64, times, early)
+    run_detector(cfg, &mut d, RadiusDeviation::alarm, 0.0).unwrap()
 }
 
 fn median(v: &[f64]) -> f64 {
@@ -132,7 +106,7 @@ fn radius_deviation_isolates_any_single_tyre_within_10_min() {
         .collect();
     let out = par_map(&cases, |(c, _)| radius_run(c.clone(), false));
     let truth: Vec<WheelSet> = cases.iter().map(|c| c.1).collect();
-    let (rate, times, early) = score(&out, &truth, 600.0);
+    let (rate, times, early) = score(&out, &truth, FAULT_AT_S, FAULT_AT_S + RAMP_S, 600.0);
     println!(
         "RadiusDeviation, -20 % single tyre, 40 runs: {:.1} % detected and isolated within 10 min, median {:.0} s, max {:.0} s, {early} alarms before the fault",
         rate * 100.0,
@@ -171,7 +145,7 @@ fn radius_deviation_isolates_two_tyre_patterns() {
             .collect();
         let out = par_map(&cases, |(c, _)| radius_run(c.clone(), false));
         let truth: Vec<WheelSet> = cases.iter().map(|c| c.1).collect();
-        let (rate, times, early) = score(&out, &truth, 600.0);
+        let (rate, times, early) = score(&out, &truth, FAULT_AT_S, FAULT_AT_S + RAMP_S, 600.0);
         println!(
             "RadiusDeviation, -20 % {kind} pair, {} runs: {:.1} % isolated within 10 min, median {:.0} s, {early} alarms before the fault",
             cases.len(),
@@ -193,47 +167,13 @@ fn radius_deviation_with_gps_sees_all_four_within_60_min() {
         .collect();
     let out = par_map(&cases, |c| radius_run(c.clone(), true));
     let truth = vec![WheelSet::ALL; cases.len()];
-    let (rate, times, early) = score(&out, &truth, 3600.0);
+    let (rate, times, early) = score(&out, &truth, FAULT_AT_S, FAULT_AT_S + RAMP_S, 3600.0);
     println!(
         "RadiusDeviation with GPS, all four -20 %, 20 runs: {:.1} % detected within 60 min, median {:.0} s, {early} alarms before the fault",
         rate * 100.0,
         median(&times)
     );
     assert!(rate >= 0.90);
-}
-
-/// 50 fault-free hours: every cycle, passengers and luggage added and taken out at stops,
-/// and a tyre change followed by a reset.
-fn fault_free_hours() -> Vec<SimConfig> {
-    let cycles = [
-        Cycle::Mixed,
-        Cycle::Regulation,
-        Cycle::Mountain,
-        Cycle::Winter,
-        Cycle::Urban,
-        Cycle::Rural,
-        Cycle::Motorway,
-    ];
-    (0..25)
-        .map(|i| {
-            let mut cfg = SimConfig::new(cycles[i % cycles.len()], 7200.0, 5000 + i as u64);
-            let events = match i % 5 {
-                0 => vec![
-                    "load:+75kg:rear@1800s",
-                    "load:+75kg:front@3600s",
-                    "load:-75kg:rear@5400s",
-                ],
-                1 => vec!["load:+40kg:trunk@2400s", "load:+75kg:rear@4000s"],
-                2 => vec!["tyre-change:all@3000s"],
-                3 => vec!["load:+150kg:rear@2000s", "load:-150kg:rear@5000s"],
-                _ => vec!["ignition-off@3600s/10min"],
-            };
-            for e in events {
-                cfg = cfg.with_fault(e.parse().unwrap());
-            }
-            cfg
-        })
-        .collect()
 }
 
 #[test]

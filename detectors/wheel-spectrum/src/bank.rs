@@ -1,0 +1,231 @@
+//! A Goertzel filter bank: the power spectrum of a signal on fixed frequency bins, block by
+//! block, with a Hann window, in constant memory and without an FFT.
+
+use alloc::vec;
+use alloc::vec::Vec;
+use core::f64::consts::PI;
+
+/// Power at evenly spaced frequencies over blocks of `block_len` samples.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GoertzelBank {
+    coeff: Vec<f64>,
+    s1: Vec<f64>,
+    s2: Vec<f64>,
+    /// Accumulated power per bin over the blocks of the current window.
+    power: Vec<f64>,
+    /// Blocks accumulated per bin (bins near a masked line skip a block).
+    counts: Vec<u32>,
+    /// Fundamental of the lines to leave out, Hz (0: none), and their half width, Hz.
+    mask: (f64, f64),
+    blocks: u32,
+    block_len: u32,
+    n: u32,
+    window_step: (f64, f64),
+    window_rot: (f64, f64),
+    f0_hz: f64,
+    df_hz: f64,
+}
+
+impl GoertzelBank {
+    /// `bins` frequencies from `f0_hz` in steps of `df_hz`, at sampling rate `fs`, blocks of
+    /// `block_len` samples.
+    pub fn new(f0_hz: f64, df_hz: f64, bins: usize, fs: f64, block_len: u32) -> Self {
+        let coeff = (0..bins)
+            .map(|k| 2.0 * libm::cos(2.0 * PI * (f0_hz + k as f64 * df_hz) / fs))
+            .collect();
+        let step = 2.0 * PI / f64::from(block_len.max(1));
+        GoertzelBank {
+            coeff,
+            s1: vec![0.0; bins],
+            s2: vec![0.0; bins],
+            power: vec![0.0; bins],
+            counts: vec![0; bins],
+            mask: (0.0, 0.0),
+            blocks: 0,
+            block_len: block_len.max(1),
+            n: 0,
+            window_step: (libm::cos(step), libm::sin(step)),
+            window_rot: (1.0, 0.0),
+            f0_hz,
+            df_hz,
+        }
+    }
+
+    /// Leaves the harmonics of `fundamental_hz` (within `half_width_hz`) out of the blocks
+    /// that end from now on: the lines of a periodic disturbance such as the encoder's tooth
+    /// errors, which repeat every wheel revolution. `fundamental_hz <= 0` masks nothing.
+    pub fn set_mask(&mut self, fundamental_hz: f64, half_width_hz: f64) {
+        self.mask = if fundamental_hz.is_finite() && half_width_hz.is_finite() {
+            (fundamental_hz, half_width_hz)
+        } else {
+            (0.0, 0.0)
+        };
+    }
+
+    fn masked(&self, k: usize) -> bool {
+        let (f1, hw) = self.mask;
+        if f1 <= 0.0 {
+            return false;
+        }
+        let f = self.f0_hz + k as f64 * self.df_hz;
+        let nearest = libm::round(f / f1) * f1;
+        nearest > 0.0 && libm::fabs(f - nearest) < hw
+    }
+
+    /// Feeds one sample; at the end of a block its power spectrum is added to the window.
+    pub fn push(&mut self, x: f64) {
+        // Hann window by a rotating phasor: w = 0.5 - 0.5 cos(2 pi n / N).
+        let w = 0.5 - 0.5 * self.window_rot.0;
+        let (c, s) = self.window_rot;
+        let (dc, ds) = self.window_step;
+        self.window_rot = (c * dc - s * ds, c * ds + s * dc);
+        let xw = x * w;
+        for ((s1, s2), &k) in self.s1.iter_mut().zip(self.s2.iter_mut()).zip(&self.coeff) {
+            let s0 = xw + k * *s1 - *s2;
+            *s2 = *s1;
+            *s1 = s0;
+        }
+        self.n += 1;
+        if self.n >= self.block_len {
+            for k in 0..self.coeff.len() {
+                let masked = self.masked(k);
+                if let (Some(p), Some(c), Some(s1), Some(s2), Some(&g)) = (
+                    self.power.get_mut(k),
+                    self.counts.get_mut(k),
+                    self.s1.get(k),
+                    self.s2.get(k),
+                    self.coeff.get(k),
+                ) && !masked
+                {
+                    *p += s1 * s1 + s2 * s2 - g * s1 * s2;
+                    *c += 1;
+                }
+            }
+            for (s1, s2) in self.s1.iter_mut().zip(self.s2.iter_mut()) {
+                *s1 = 0.0;
+                *s2 = 0.0;
+            }
+            self.n = 0;
+            self.window_rot = (1.0, 0.0);
+            self.blocks += 1;
+        }
+    }
+
+    /// Blocks accumulated in the current window.
+    pub fn blocks(&self) -> u32 {
+        self.blocks
+    }
+
+    /// Drops the block in progress (after a gap or outside conditions).
+    pub fn abandon_block(&mut self) {
+        for (s1, s2) in self.s1.iter_mut().zip(self.s2.iter_mut()) {
+            *s1 = 0.0;
+            *s2 = 0.0;
+        }
+        self.n = 0;
+        self.window_rot = (1.0, 0.0);
+    }
+
+    /// The peak of the window's spectrum, refined by a parabola through the three highest
+    /// bins, and its prominence (peak over the mean of the band); then starts a new window.
+    /// `None` if no block was accumulated or the peak sits on the band edge or next to a
+    /// masked bin.
+    pub fn finish_window(&mut self) -> Option<(f64, f64)> {
+        let blocks = self.blocks;
+        self.blocks = 0;
+        let result = if blocks == 0 {
+            None
+        } else {
+            // Mean power per bin over the blocks that saw it; three-bin smoothing over the
+            // bins that have a value.
+            let value = |i: usize| -> Option<f64> {
+                match (self.power.get(i), self.counts.get(i)) {
+                    (Some(&p), Some(&c)) if c > 0 => Some(p / f64::from(c)),
+                    _ => None,
+                }
+            };
+            let smooth = |i: usize| -> Option<f64> {
+                let centre = value(i)?;
+                let (mut sum, mut weight) = (0.5 * centre, 0.5);
+                for j in [i.wrapping_sub(1), i + 1] {
+                    if let Some(v) = value(j) {
+                        sum += 0.25 * v;
+                        weight += 0.25;
+                    }
+                }
+                Some(sum / weight)
+            };
+            let n = self.power.len();
+            let (mut best, mut best_v) = (0usize, f64::NEG_INFINITY);
+            let (mut total, mut seen) = (0.0, 0usize);
+            for i in 0..n {
+                if let Some(v) = value(i) {
+                    total += v;
+                    seen += 1;
+                }
+                if i == 0 || i + 1 >= n {
+                    continue;
+                }
+                if let Some(v) = smooth(i)
+                    && v > best_v
+                {
+                    best = i;
+                    best_v = v;
+                }
+            }
+            let mean = total / seen.max(1) as f64;
+            match (smooth(best.wrapping_sub(1)), smooth(best), smooth(best + 1)) {
+                (Some(a), Some(b), Some(c)) if best > 0 && mean > 0.0 => {
+                    let denom = a - 2.0 * b + c;
+                    let delta = if denom < 0.0 {
+                        0.5 * (a - c) / denom
+                    } else {
+                        0.0
+                    };
+                    let f = self.f0_hz + (best as f64 + delta.clamp(-0.5, 0.5)) * self.df_hz;
+                    Some((f, b / mean))
+                }
+                _ => None,
+            }
+        };
+        for c in &mut self.counts {
+            *c = 0;
+        }
+        for p in &mut self.power {
+            *p = 0.0;
+        }
+        result
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn finds_a_sine_between_bins() {
+        let fs = 1000.0;
+        let mut bank = GoertzelBank::new(28.0, 0.5, 81, fs, 2000);
+        for i in 0..20_000 {
+            let t = i as f64 / fs;
+            bank.push(libm::sin(2.0 * PI * 44.3 * t) + 0.3 * libm::sin(2.0 * PI * 61.0 * t));
+        }
+        let (f, prominence) = bank.finish_window().unwrap();
+        assert!((f - 44.3).abs() < 0.1, "{f}");
+        assert!(prominence > 5.0);
+    }
+
+    #[test]
+    fn masked_lines_do_not_win() {
+        let fs = 1000.0;
+        let mut bank = GoertzelBank::new(28.0, 0.5, 81, fs, 2000);
+        // A strong line at 3 x 15 Hz and a weaker resonance-like tone at 52.2 Hz.
+        bank.set_mask(15.0, 1.0);
+        for i in 0..20_000 {
+            let t = i as f64 / fs;
+            bank.push(3.0 * libm::sin(2.0 * PI * 45.0 * t) + libm::sin(2.0 * PI * 52.2 * t));
+        }
+        let (f, _) = bank.finish_window().unwrap();
+        assert!((f - 52.2).abs() < 0.15, "{f}");
+    }
+}

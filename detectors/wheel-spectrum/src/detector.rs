@@ -1,0 +1,469 @@
+//! The wheel-spectrum detector: the torsional resonance of each wheel against its reference.
+
+use alloc::vec::Vec;
+
+use itpms_core::{
+    ContextQuantity, Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
+    PerWheel, Signal, SignalId, SignalSet, StateReader, StateWriter, TickClock, Trapezoid,
+    Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+};
+use serde::{Deserialize, Serialize};
+
+use crate::bank::GoertzelBank;
+use crate::filter::Biquad;
+
+/// Speed bands with a reference of their own, upper edges in m/s. One band: references per
+/// band learn more slowly, and a band first met after a deflation would learn the deflated
+/// tyre as its reference.
+const SPEED_BANDS_MPS: [f64; BANDS] = [f64::INFINITY];
+const BANDS: usize = 1;
+
+fn band_of(speed_mps: f64) -> usize {
+    SPEED_BANDS_MPS
+        .iter()
+        .position(|&hi| speed_mps < hi)
+        .unwrap_or(SPEED_BANDS_MPS.len() - 1)
+}
+
+/// Parameters of [`WheelSpectrum`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SpectrumParams {
+    /// Rolling radius used to turn wheel speed into vehicle speed, m.
+    pub nominal_rolling_radius_m: f64,
+    /// Lowest speed used, m/s.
+    pub min_speed_mps: f64,
+    /// Highest speed used, m/s: above it the rotation harmonics of the encoder's tooth errors
+    /// reach the resonance band.
+    pub max_speed_mps: f64,
+    /// Lowest frequency searched, Hz.
+    pub band_low_hz: f64,
+    /// Bin spacing, Hz.
+    pub bin_hz: f64,
+    /// Number of bins.
+    pub bins: u16,
+    /// Length of one spectrum block, s (its resolution is 1 / block_s).
+    pub block_s: f64,
+    /// Blocks averaged into one resonance estimate.
+    pub window_blocks: u32,
+    /// Estimates averaged into the reference after a reset.
+    pub learn_windows: u32,
+    /// Least peak prominence (peak over band mean) for an estimate to count.
+    pub min_prominence: f64,
+    /// Half width of the bands left out around each harmonic of the wheel's rotation, Hz.
+    pub mask_half_width_hz: f64,
+    /// Learning estimates further than this from the running reference are left out, Hz.
+    pub outlier_hz: f64,
+    /// Resonance drop the test is designed for, Hz.
+    pub shift_hz: f64,
+    /// Resonance drop still taken as nominal, Hz.
+    pub tolerance_hz: f64,
+    /// Least standard deviation of one estimate, Hz.
+    pub sigma_floor_hz: f64,
+    /// Relative resonance change per relative pressure change (0.25 for a mode whose
+    /// stiffness is half pressure-borne).
+    pub frequency_per_pressure: f64,
+    /// CUSUM threshold of the detector's own decision.
+    pub cusum_threshold: f64,
+}
+
+impl Default for SpectrumParams {
+    fn default() -> Self {
+        SpectrumParams {
+            nominal_rolling_radius_m: 0.3095,
+            min_speed_mps: 40.0 / 3.6,
+            max_speed_mps: 140.0 / 3.6,
+            band_low_hz: 28.0,
+            bin_hz: 0.5,
+            bins: 81,
+            block_s: 2.0,
+            window_blocks: 15,
+            learn_windows: 20,
+            min_prominence: 3.0,
+            mask_half_width_hz: 1.0,
+            outlier_hz: 3.0,
+            shift_hz: 1.5,
+            tolerance_hz: 0.3,
+            sigma_floor_hz: 0.5,
+            frequency_per_pressure: 0.25,
+            cusum_threshold: 12.0,
+        }
+    }
+}
+
+impl SpectrumParams {
+    /// Checks the parameters and builds the detector.
+    pub fn build(self) -> Result<WheelSpectrum, Error> {
+        Error::check_positive("nominal_rolling_radius_m", self.nominal_rolling_radius_m)?;
+        Error::check_positive("min_speed_mps", self.min_speed_mps)?;
+        Error::check_range(
+            "max_speed_mps",
+            self.max_speed_mps,
+            self.min_speed_mps,
+            100.0,
+        )?;
+        Error::check_positive("band_low_hz", self.band_low_hz)?;
+        Error::check_positive("bin_hz", self.bin_hz)?;
+        if self.bins < 5 {
+            return Err(Error::InvalidParameter {
+                name: "bins",
+                value: f64::from(self.bins),
+                reason: "must be at least 5",
+            });
+        }
+        Error::check_range("block_s", self.block_s, 0.1, 60.0)?;
+        Error::check_range("window_blocks", f64::from(self.window_blocks), 1.0, 1000.0)?;
+        Error::check_range(
+            "learn_windows",
+            f64::from(self.learn_windows),
+            2.0,
+            10_000.0,
+        )?;
+        Error::check_positive("min_prominence", self.min_prominence)?;
+        Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
+        Error::check_positive("outlier_hz", self.outlier_hz)?;
+        Error::check_range("tolerance_hz", self.tolerance_hz, 0.0, 20.0)?;
+        Error::check_range("shift_hz", self.shift_hz, self.tolerance_hz + 1e-6, 50.0)?;
+        Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
+        Error::check_positive("frequency_per_pressure", self.frequency_per_pressure)?;
+        let cusum = Cusum::new(self.cusum_threshold)?;
+        let zone = OperatingZone::new()
+            .with_range(
+                ContextQuantity::SpeedMps,
+                Trapezoid::new(
+                    self.min_speed_mps * 0.9,
+                    self.min_speed_mps,
+                    self.max_speed_mps,
+                    self.max_speed_mps * 1.05,
+                )?,
+            )
+            .requiring(SignalSet::of(&[
+                SignalId::WheelSpeed,
+                SignalId::HighRateWheelSpeed,
+            ]))
+            .with_braking_factor(0.0)
+            .with_slipping_factor(0.0);
+        let channel = Channel::new(&self, 1000.0);
+        Ok(WheelSpectrum {
+            params: self,
+            zone,
+            clock: TickClock::new(0.5),
+            sample_rate_hz: 1000.0,
+            channels: PerWheel::from_fn(|_| channel.clone()),
+            learned: PerWheel::splat([Learned::default(); BANDS]),
+            window_speed: (0.0, 0),
+            cusum: PerWheel::splat(cusum),
+            last_estimate: PerWheel::splat(f64::NAN),
+        })
+    }
+}
+
+/// One wheel's signal path.
+#[derive(Clone, Debug, PartialEq)]
+struct Channel {
+    high_pass: [Biquad; 2],
+    bank: GoertzelBank,
+}
+
+impl Channel {
+    fn new(p: &SpectrumParams, fs: f64) -> Self {
+        let block_len = libm::round(p.block_s * fs).max(8.0) as u32;
+        Channel {
+            high_pass: [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)],
+            bank: GoertzelBank::new(p.band_low_hz, p.bin_hz, usize::from(p.bins), fs, block_len),
+        }
+    }
+
+    fn push(&mut self, x: f64) {
+        let [a, b] = &mut self.high_pass;
+        let y = b.step(a.step(x));
+        self.bank.push(y);
+    }
+
+    fn interrupt(&mut self) {
+        for f in &mut self.high_pass {
+            f.clear();
+        }
+        self.bank.abandon_block();
+    }
+}
+
+/// The learned reference of one wheel.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+struct Learned {
+    n: u32,
+    mean: f64,
+    m2: f64,
+}
+
+impl Learned {
+    fn add(&mut self, x: f64) {
+        self.n += 1;
+        let d = x - self.mean;
+        self.mean += d / f64::from(self.n);
+        self.m2 += d * (x - self.mean);
+    }
+
+    fn sd(&self) -> f64 {
+        if self.n < 2 {
+            0.0
+        } else {
+            libm::sqrt(self.m2 / f64::from(self.n - 1))
+        }
+    }
+}
+
+/// The torsional-resonance detector; see the crate documentation.
+#[derive(Clone, Debug)]
+pub struct WheelSpectrum {
+    params: SpectrumParams,
+    zone: OperatingZone,
+    clock: TickClock,
+    sample_rate_hz: f64,
+    channels: PerWheel<Channel>,
+    /// References per wheel and speed band.
+    learned: PerWheel<[Learned; BANDS]>,
+    /// Sum and count of the speeds of the current window.
+    window_speed: (f64, u32),
+    cusum: PerWheel<Cusum>,
+    last_estimate: PerWheel<f64>,
+}
+
+impl WheelSpectrum {
+    /// The detector with default parameters.
+    pub fn new() -> Result<Self, Error> {
+        SpectrumParams::default().build()
+    }
+
+    /// Whether every wheel has a learned reference in at least one speed band.
+    pub fn learned(&self) -> bool {
+        self.learned
+            .iter()
+            .all(|(_, bands)| bands.iter().any(|l| l.n >= self.params.learn_windows))
+    }
+
+    /// The learned reference resonance of each wheel in the speed band holding `speed_mps`,
+    /// Hz (NaN before any estimate there).
+    pub fn reference_hz(&self, speed_mps: f64) -> PerWheel<f64> {
+        let band = band_of(speed_mps);
+        self.learned.map(|bands| match bands.get(band) {
+            Some(l) if l.n > 0 => l.mean,
+            _ => f64::NAN,
+        })
+    }
+
+    /// Estimates learned into each wheel's reference so far.
+    pub fn learned_windows(&self) -> PerWheel<u32> {
+        self.learned
+            .map(|bands| bands.iter().map(|l| l.n).max().unwrap_or(0))
+    }
+
+    /// The latest resonance estimate of each wheel, Hz.
+    pub fn last_estimate_hz(&self) -> PerWheel<f64> {
+        self.last_estimate
+    }
+
+    /// Wheels whose CUSUM is in alarm: the detector's own decision.
+    pub fn alarm(&self) -> WheelSet {
+        Wheel::ALL
+            .into_iter()
+            .filter(|&w| self.cusum[w].alarm())
+            .fold(WheelSet::EMPTY, WheelSet::with)
+    }
+
+    fn interrupt(&mut self) {
+        for (_, c) in self.channels.iter_mut() {
+            c.interrupt();
+        }
+    }
+}
+
+impl Detector for WheelSpectrum {
+    fn name(&self) -> &str {
+        "wheel-spectrum"
+    }
+
+    fn version(&self) -> u32 {
+        1
+    }
+
+    fn zone(&self) -> &OperatingZone {
+        &self.zone
+    }
+
+    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
+        let p = self.params;
+        if let Err(reason) = self.clock.advance(sample.time_s) {
+            self.interrupt();
+            return Evidence::unavailable(reason);
+        }
+        // Vehicle speed from the four wheel speeds.
+        let mut sum = 0.0;
+        for w in Wheel::ALL {
+            match sample.wheel_speed_radps[w] {
+                Signal::Valid(v) if v.is_finite() => sum += v,
+                Signal::Absent => {
+                    self.interrupt();
+                    return Evidence::unavailable(Unavailable::MissingSignal(SignalId::WheelSpeed));
+                }
+                _ => {
+                    self.interrupt();
+                    return Evidence::unavailable(Unavailable::InvalidSignal(SignalId::WheelSpeed));
+                }
+            }
+        }
+        let speed = 0.25 * sum * p.nominal_rolling_radius_m;
+        let blocks = sample.wheel_speed_high_rate;
+        let mut rate = f64::NAN;
+        for w in Wheel::ALL {
+            match blocks[w] {
+                None => {
+                    self.interrupt();
+                    return Evidence::unavailable(Unavailable::MissingSignal(
+                        SignalId::HighRateWheelSpeed,
+                    ));
+                }
+                Some(b) if !b.is_well_formed() || b.values.iter().any(|x| !x.is_finite()) => {
+                    self.interrupt();
+                    return Evidence::unavailable(Unavailable::InvalidSignal(
+                        SignalId::HighRateWheelSpeed,
+                    ));
+                }
+                Some(b) => rate = 1.0 / b.sample_period_s,
+            }
+        }
+        if !(speed >= p.min_speed_mps && speed <= p.max_speed_mps)
+            || sample.braking_or_slip_control()
+        {
+            self.interrupt();
+            return Evidence::unavailable(Unavailable::OutsideConditions);
+        }
+        if (rate / self.sample_rate_hz - 1.0).abs() > 1e-6 {
+            // A new sampling rate: rebuild the filters for it.
+            self.sample_rate_hz = rate;
+            let channel = Channel::new(&p, rate);
+            self.channels = PerWheel::from_fn(|_| channel.clone());
+        }
+        self.window_speed.0 += speed;
+        self.window_speed.1 += 1;
+        let mut window_done = false;
+        for w in Wheel::ALL {
+            if let Some(b) = blocks[w] {
+                let c = &mut self.channels[w];
+                // The encoder's tooth errors and the tyre's run-out repeat every revolution.
+                let omega = sample.wheel_speed_radps[w].finite().unwrap_or(0.0);
+                c.bank
+                    .set_mask(omega / (2.0 * core::f64::consts::PI), p.mask_half_width_hz);
+                for &x in b.values {
+                    c.push(x);
+                }
+                window_done |= c.bank.blocks() >= p.window_blocks;
+            }
+        }
+        if !window_done {
+            let learned = self.learned();
+            return if learned {
+                Evidence::available(1.0)
+            } else {
+                Evidence::unavailable(Unavailable::Learning)
+            };
+        }
+        let (sum, n) = self.window_speed;
+        self.window_speed = (0.0, 0);
+        let band = band_of(sum / f64::from(n.max(1)));
+        let mut e = Evidence::available(1.0);
+        for w in Wheel::ALL {
+            let estimate = self.channels[w].bank.finish_window();
+            let Some((f, prominence)) = estimate else {
+                continue;
+            };
+            if prominence < p.min_prominence {
+                continue;
+            }
+            self.last_estimate[w] = f;
+            let Some(reference) = self.learned[w].get_mut(band) else {
+                continue;
+            };
+            if reference.n < p.learn_windows {
+                let outlier = reference.n >= 5 && libm::fabs(f - reference.mean) > p.outlier_hz;
+                if !outlier {
+                    reference.add(f);
+                }
+                continue;
+            }
+            let reference = *reference;
+            let sigma = reference.sd().max(p.sigma_floor_hz);
+            // A drop, clipped so that one odd window cannot decide.
+            let drop = (reference.mean - f).clamp(-4.0 * sigma, 4.0 * sigma);
+            let llr = gaussian_shift_llr(drop - p.tolerance_hz, p.shift_hz - p.tolerance_hz, sigma);
+            self.cusum[w].update(llr, sample.time_s);
+            e.add(w, Hypothesis::Deflation, llr);
+            let relative = -drop / reference.mean / p.frequency_per_pressure;
+            e.set_magnitude(
+                w,
+                Hypothesis::Deflation,
+                Magnitude {
+                    relative_change: relative,
+                    sd: sigma / reference.mean / p.frequency_per_pressure,
+                },
+            );
+        }
+        if self.learned() {
+            e
+        } else {
+            Evidence::unavailable(Unavailable::Learning)
+        }
+    }
+
+    fn reset(&mut self) {
+        if let Ok(fresh) = self.params.build() {
+            *self = fresh;
+        }
+    }
+
+    fn snapshot(&self, out: &mut Vec<u8>) {
+        let mut w = StateWriter::new(out);
+        for (_, bands) in self.learned.iter() {
+            for l in bands {
+                w.u64(u64::from(l.n)).f64(l.mean).f64(l.m2);
+            }
+        }
+        for (_, c) in self.cusum.iter() {
+            w.f64(c.statistic()).f64(c.change_time_s());
+        }
+    }
+
+    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
+        let mut r = StateReader::new("wheel-spectrum", state);
+        let mut learned = self.learned;
+        for w in Wheel::ALL {
+            for slot in learned[w].iter_mut() {
+                let n = r.u64()?;
+                let (mean, m2) = (r.f64()?, r.f64()?);
+                if !(mean.is_finite() && m2.is_finite() && m2 >= 0.0) || n > u64::from(u32::MAX) {
+                    return Err(Error::Snapshot {
+                        detector: "wheel-spectrum".into(),
+                        reason: "reference holds an invalid value".into(),
+                    });
+                }
+                *slot = Learned {
+                    n: n as u32,
+                    mean,
+                    m2,
+                };
+            }
+        }
+        let mut cusum = self.cusum;
+        for w in Wheel::ALL {
+            let (s, t) = (r.f64()?, r.f64()?);
+            cusum[w].restore(s, t)?;
+        }
+        r.finish()?;
+        self.learned = learned;
+        self.cusum = cusum;
+        self.interrupt();
+        self.window_speed = (0.0, 0);
+        self.clock.reset();
+        Ok(())
+    }
+}

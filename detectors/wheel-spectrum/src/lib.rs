@@ -1,0 +1,37 @@
+//! # itpms-wheel-spectrum
+//!
+//! The torsional resonance of each wheel from the high-rate wheel-speed signal (DOMAIN.md 5,
+//! thesis 2.2.3): the tyre belt and the rim form a torsional oscillator excited by the road,
+//! whose resonance (tens of Hz) falls with pressure. It sees every tyre on its own, so it sees
+//! all four deflating at once, without GPS.
+//!
+//! Per wheel the detector high-passes the ABS ECU's high-rate wheel speed, takes its power
+//! spectrum on fixed bins with a Goertzel filter bank (Hann-windowed blocks, constant memory,
+//! no FFT, nothing allocated after construction), averages the blocks of a window, and reads
+//! the resonance off the peak, refined by a parabola. After a reset it learns each wheel's
+//! reference resonance; then each window's drop from the reference gives deflation evidence.
+//!
+//! Its zone is 40-110 km/h: above, the rotation harmonics of the encoder's tooth errors reach
+//! the resonance band; below, excitation and tooth rate are low.
+//!
+//! ```
+//! use itpms_core::{Detector, VehicleContext, VehicleSample};
+//! use itpms_wheel_spectrum::WheelSpectrum;
+//!
+//! let mut d = WheelSpectrum::new()?;
+//! // A car without the high-rate signal: unavailable, with a reason.
+//! let e = d.update(&VehicleSample::default(), &VehicleContext::default());
+//! assert!(!e.is_available() && e.is_neutral());
+//! # Ok::<(), itpms_core::Error>(())
+//! ```
+#![no_std]
+
+extern crate alloc;
+
+mod bank;
+mod detector;
+mod filter;
+
+pub use bank::GoertzelBank;
+pub use detector::{SpectrumParams, WheelSpectrum};
+pub use filter::Biquad;
