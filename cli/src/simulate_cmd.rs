@@ -67,6 +67,7 @@ Faults and events (SPEC; times in s, min or h; `/D` is a ramp or a duration):
   damper:WHEEL:-P%@T/RAMP      weaker damper at a corner
   load:+KGkg[:WHERE]@T         load added at a stop from T; WHERE center, front, rear,
                                trunk, left, right, hitch or a wheel
+  trailer:+KGkg@T              a trailer hitched at a stop from T (8 % on the hitch)
   reset@T                      re-inflation to placard and reset (at a stop)
   tyre-change:WHEELS@T         new tyres at placard, then reset
   stop@T/D                     a stop of D

@@ -10,6 +10,7 @@
 //! | `spring:WHEEL:-P%@T/RAMP` | spring stiffness down by P % at a corner |
 //! | `damper:WHEEL:-P%@T/RAMP` | damper coefficient down by P % at a corner |
 //! | `load:+KGkg[:WHERE]@T` | load added (or removed with `-`) at the first standstill from T; WHERE is `center` (default), `front`, `rear`, `trunk`, `left`, `right`, `hitch` or a wheel (`fl`) |
+//! | `trailer:+KGkg@T` | a trailer hitched at the first standstill from T (8 % of its mass on the hitch; its inertia, rolling resistance and drag pull) |
 //! | `reset@T` | tyres re-inflated to placard at the first standstill from T, then the driver presses reset |
 //! | `tyre-change:WHEELS@T` | new tyres (new manufacturing spread) at placard pressure, then reset |
 //! | `stop@T/D` | the driver stops for D |
@@ -95,6 +96,9 @@ pub enum FaultKind {
     Damper(Wheel, f64),
     /// Load change, kg, and where.
     Load(f64, LoadPlace),
+    /// A trailer of this mass (kg) hitched at a stop (negative: unhitched): 8 % of it rests on
+    /// the hitch, all of it adds inertia, rolling resistance and drag.
+    Trailer(f64),
     /// Re-inflation to placard and reset.
     Reset,
     /// Tyre change on some wheels, then reset.
@@ -252,6 +256,19 @@ impl FromStr for Fault {
                 };
                 FaultKind::Load(mass, place)
             }
+            ["trailer", kg] => {
+                let body = kg
+                    .trim()
+                    .strip_suffix("kg")
+                    .ok_or_else(|| err(format!("`{kg}` must be a mass such as +800kg")))?;
+                let mass: f64 = body
+                    .parse()
+                    .map_err(|_| err(format!("`{kg}` is not a mass")))?;
+                if !(mass.is_finite() && mass.abs() <= 3500.0) {
+                    return Err(err(format!("`{kg}` must be within +-3500 kg")));
+                }
+                FaultKind::Trailer(mass)
+            }
             ["reset"] => FaultKind::Reset,
             ["tyre-change", wheels] => {
                 FaultKind::TyreChange(parse_wheels(wheels).map_err(|e| err(e.to_string()))?)
@@ -325,6 +342,10 @@ mod tests {
         );
         assert!("ignition-off@1h/2min".parse::<Fault>().is_ok());
         assert!("reset@5s".parse::<Fault>().is_ok());
+        assert_eq!(
+            "trailer:+800kg@60s".parse::<Fault>().unwrap().kind,
+            FaultKind::Trailer(800.0)
+        );
         assert!("tyre-change:all@5s".parse::<Fault>().is_ok());
     }
 

@@ -27,6 +27,10 @@ pub const STEP_S: f64 = 1e-3;
 const AIR_DENSITY: f64 = 1.2;
 /// Capacity of the per-tick block buffers (samples per wheel).
 const BLOCK_CAPACITY: usize = 256;
+/// Share of a trailer's mass resting on the hitch.
+const TRAILER_HITCH_SHARE: f64 = 0.08;
+/// Extra drag area of a trailer, m^2.
+const TRAILER_DRAG_AREA_M2: f64 = 1.0;
 /// Longitudinal relaxation length of the tyre, m.
 const RELAXATION_LENGTH_M: f64 = 0.4;
 
@@ -218,6 +222,7 @@ pub struct Simulator {
     curb_corner_mass_kg: PerWheel<f64>,
     slip: PerWheel<f64>,
     time_offset_s: f64,
+    trailer_kg: f64,
 }
 
 fn axle_of(w: Wheel) -> usize {
@@ -374,6 +379,7 @@ impl Simulator {
             curb_corner_mass_kg: PerWheel::splat(0.0),
             slip: PerWheel::splat(0.0),
             time_offset_s: 0.0,
+            trailer_kg: 0.0,
             veh: Arc::new(cfg.vehicle.clone()),
             cfg,
         };
@@ -418,6 +424,7 @@ impl Simulator {
         mean * 1e-3
     }
 
+    /// Mass the car itself carries, kg.
     fn total_mass_kg(&self) -> f64 {
         self.cfg.vehicle.curb_mass_kg + self.payloads.iter().map(|p| p.mass_kg).sum::<f64>()
     }
@@ -571,6 +578,16 @@ impl Simulator {
                     });
                     self.truth.added_load_kg += mass;
                 }
+                FaultKind::Trailer(mass) => {
+                    self.trailer_kg = (self.trailer_kg + mass).max(0.0);
+                    let on_hitch = TRAILER_HITCH_SHARE * mass;
+                    self.payloads.push(Payload {
+                        mass_kg: on_hitch,
+                        x_m: v.wheelbase_m + 1.1,
+                        y_m: 0.0,
+                    });
+                    self.truth.added_load_kg += on_hitch;
+                }
                 FaultKind::Reset => {
                     self.reinflated_at_s = self.t;
                     self.truth.reset = true;
@@ -609,7 +626,10 @@ impl Simulator {
                 FaultKind::Stop => (f.duration_s, false),
                 FaultKind::IgnitionOff => (f.duration_s, true),
                 // The driver pulls over for loading, re-inflation and tyre changes.
-                FaultKind::Load(..) | FaultKind::Reset | FaultKind::TyreChange(_) => (60.0, false),
+                FaultKind::Load(..)
+                | FaultKind::Trailer(_)
+                | FaultKind::Reset
+                | FaultKind::TyreChange(_) => (60.0, false),
                 _ => continue,
             };
             self.halt = Halt::Braking {
@@ -686,13 +706,22 @@ impl Simulator {
             };
         }
         let mass = self.total_mass_kg();
-        let drag = 0.5 * AIR_DENSITY * veh.drag_area_m2 * self.v * self.v;
+        // A trailer's wheels carry what the hitch does not; it pulls with its inertia, rolling
+        // resistance, grade and drag.
+        let trailer = self.trailer_kg * (1.0 - TRAILER_HITCH_SHARE);
+        let drag_area = veh.drag_area_m2
+            + if self.trailer_kg > 0.0 {
+                TRAILER_DRAG_AREA_M2
+            } else {
+                0.0
+            };
+        let drag = 0.5 * AIR_DENSITY * drag_area * self.v * self.v;
         let roll = if self.v > 0.1 {
-            veh.rolling_resistance * mass * G
+            veh.rolling_resistance * (mass + trailer) * G
         } else {
             0.0
         };
-        let grade_force = mass * G * seg.grade;
+        let grade_force = (mass + trailer) * G * seg.grade;
         // Traction limit.
         let mu = seg.friction;
         let driven_share = match veh.drive {
@@ -700,8 +729,11 @@ impl Simulator {
             Drive::Rear => veh.cg_to_front_axle_m / veh.wheelbase_m,
             Drive::All => 1.0,
         };
-        let a_max_traction = 0.85 * mu * G * driven_share - (drag + roll + grade_force) / mass;
-        let a_max_brake = -0.85 * mu * G - (drag + roll + grade_force) / mass;
+        let moved = mass + trailer;
+        let a_max_traction =
+            (0.85 * mu * G * driven_share * mass - (drag + roll + grade_force)) / moved;
+        // A trailer has overrun brakes of its own.
+        let a_max_brake = -0.85 * mu * G - (drag + roll + grade_force) / moved;
         let mut a = a_cmd;
         self.slip_active = false;
         if a > a_max_traction {
@@ -757,7 +789,7 @@ impl Simulator {
             _ => {}
         }
         // Forces at the wheels: traction on the driven axle, brakes by distribution.
-        let f_total = mass * self.a + drag + roll + grade_force;
+        let f_total = (mass + trailer) * self.a + drag + roll + grade_force;
         let engine_brake_limit = -0.03 * mass * G;
         self.brake_active = f_total < engine_brake_limit || matches!(self.halt, Halt::Dwell { .. });
         self.abs_active = self.slip_active && f_total < 0.0;

@@ -435,3 +435,33 @@ fn sensor_faults_show_in_the_sample_while_they_last() {
         "a stuck sensor holds its value"
     );
 }
+
+#[test]
+fn a_trailer_loads_the_hitch_and_pulls_the_driven_wheels() {
+    // Same drive with and without an 800 kg trailer hitched at the start: the hitch load
+    // shows in the truth, and the front (driven) wheels slip more at speed.
+    let ratio = |cfg: SimConfig| {
+        let mut sim = Simulator::new(cfg).unwrap();
+        let (mut n, mut s) = (0.0, 0.0);
+        let mut added = 0.0;
+        while let Some(tick) = sim.next_tick().unwrap() {
+            added = tick.truth.added_load_kg;
+            if tick.truth.speed_mps > 20.0
+                && let Some(w) = speeds(&tick.sample)
+            {
+                s += (w.fl + w.fr) / (w.rl + w.rr);
+                n += 1.0;
+            }
+        }
+        (s / n, added)
+    };
+    let base = SimConfig::new(Cycle::Motorway, 600.0, 31);
+    let (solo, _) = ratio(base.clone());
+    let (towing, added) = ratio(base.with_fault("trailer:+800kg@0s".parse().unwrap()));
+    let slip = (towing / solo - 1.0) * 100.0;
+    println!(
+        "800 kg trailer: {added:.0} kg on the hitch, driven axle turns {slip:+.3} % faster at motorway speed"
+    );
+    assert!((added - 64.0).abs() < 1e-9);
+    assert!(slip > 0.1, "{slip}");
+}
