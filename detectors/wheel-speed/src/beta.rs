@@ -10,14 +10,14 @@
 use alloc::vec::Vec;
 
 use itpms_core::{
-    ContextQuantity, Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
-    PerWheel, SignalId, SignalSet, StateReader, StateWriter, TickClock, Trapezoid, Unavailable,
-    VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+    Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel, SignalId,
+    SignalSet, StateReader, StateWriter, TickClock, Unavailable, VehicleContext, VehicleSample,
+    Wheel, WheelSet, gaussian_shift_llr,
 };
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::VehicleGeometry;
-use crate::inputs::{BlockTimer, Welford, WheelInputs};
+use crate::inputs::{BlockTimer, Welford, WheelInputs, steady_driving_zone};
 
 /// The inflation measure of eq 5.102: `|(w_FL + w_RR) - (w_FR + w_RL)| / mean(w)`.
 ///
@@ -92,22 +92,12 @@ impl BetaParams {
         Error::check_positive("shift", self.shift)?;
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         let cusum = Cusum::new(self.cusum_threshold)?;
-        let zone = OperatingZone::new()
-            .with_range(
-                ContextQuantity::SpeedMps,
-                Trapezoid::at_least(self.min_speed_mps * 0.8, self.min_speed_mps)?,
-            )
-            .with_range(
-                ContextQuantity::AccelLongMps2,
-                Trapezoid::at_most(self.max_accel_long_mps2, self.max_accel_long_mps2 * 1.3)?,
-            )
-            .with_range(
-                ContextQuantity::AccelLatMps2,
-                Trapezoid::at_most(self.max_accel_lat_mps2, self.max_accel_lat_mps2 * 1.3)?,
-            )
-            .requiring(SignalSet::of(&[SignalId::WheelSpeed]))
-            .with_braking_factor(0.0)
-            .with_slipping_factor(0.0);
+        let zone = steady_driving_zone(
+            self.min_speed_mps,
+            self.max_accel_long_mps2,
+            self.max_accel_lat_mps2,
+            SignalSet::of(&[SignalId::WheelSpeed]),
+        )?;
         Ok(BetaComparator {
             params: self,
             zone,

@@ -1,6 +1,9 @@
 //! Reading and checking the wheel-speed inputs of one tick.
 
-use itpms_core::{PerWheel, Signal, SignalId, Unavailable, VehicleSample, Wheel};
+use itpms_core::{
+    ContextQuantity, Error, OperatingZone, PerWheel, Signal, SignalId, SignalSet, Trapezoid,
+    Unavailable, VehicleSample, Wheel,
+};
 
 use crate::geometry::VehicleGeometry;
 
@@ -150,4 +153,30 @@ impl BlockTimer {
     pub fn forget(&mut self) {
         *self = BlockTimer::default();
     }
+}
+
+/// The zone of the wheel-speed detectors: above `min_speed_mps`, moderate longitudinal and
+/// lateral acceleration (soft edges 30 % wide), no braking, no slip control.
+pub fn steady_driving_zone(
+    min_speed_mps: f64,
+    max_accel_long_mps2: f64,
+    max_accel_lat_mps2: f64,
+    required: SignalSet,
+) -> Result<OperatingZone, Error> {
+    Ok(OperatingZone::new()
+        .with_range(
+            ContextQuantity::SpeedMps,
+            Trapezoid::at_least(min_speed_mps * 0.8, min_speed_mps)?,
+        )
+        .with_range(
+            ContextQuantity::AccelLongMps2,
+            Trapezoid::at_most(max_accel_long_mps2, max_accel_long_mps2 * 1.3)?,
+        )
+        .with_range(
+            ContextQuantity::AccelLatMps2,
+            Trapezoid::at_most(max_accel_lat_mps2, max_accel_lat_mps2 * 1.3)?,
+        )
+        .requiring(required)
+        .with_braking_factor(0.0)
+        .with_slipping_factor(0.0))
 }

@@ -31,15 +31,15 @@
 use alloc::vec::Vec;
 
 use itpms_core::{
-    ContextQuantity, Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
-    PerWheel, Rls, SignalId, SignalSet, StateReader, StateWriter, TickClock, Trapezoid,
-    Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+    Cusum, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel, Rls,
+    SignalId, SignalSet, StateReader, StateWriter, TickClock, Unavailable, VehicleContext,
+    VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use crate::geometry::VehicleGeometry;
-use crate::inputs::{BlockTimer, Welford, WheelInputs};
+use crate::inputs::{BlockTimer, Welford, WheelInputs, steady_driving_zone};
 
 /// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
 const AXLE_FLOOR: f64 = 0.001;
@@ -157,22 +157,12 @@ impl RadiusParams {
         let cusum = Cusum::new(self.cusum_threshold)?;
         let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
         let axle = Rls::new(SVector::zeros(), 1.0, 1.0)?;
-        let zone = OperatingZone::new()
-            .with_range(
-                ContextQuantity::SpeedMps,
-                Trapezoid::at_least(self.min_speed_mps * 0.8, self.min_speed_mps)?,
-            )
-            .with_range(
-                ContextQuantity::AccelLongMps2,
-                Trapezoid::at_most(self.max_accel_long_mps2, self.max_accel_long_mps2 * 1.3)?,
-            )
-            .with_range(
-                ContextQuantity::AccelLatMps2,
-                Trapezoid::at_most(self.max_accel_lat_mps2, self.max_accel_lat_mps2 * 1.3)?,
-            )
-            .requiring(SignalSet::of(&[SignalId::WheelSpeed, SignalId::AccelLong]))
-            .with_braking_factor(0.0)
-            .with_slipping_factor(0.0);
+        let zone = steady_driving_zone(
+            self.min_speed_mps,
+            self.max_accel_long_mps2,
+            self.max_accel_lat_mps2,
+            SignalSet::of(&[SignalId::WheelSpeed, SignalId::AccelLong]),
+        )?;
         Ok(RadiusDeviation {
             params: self,
             zone,
