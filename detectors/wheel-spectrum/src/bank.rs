@@ -51,6 +51,23 @@ impl GoertzelBank {
         }
     }
 
+    /// Retunes the bank to sampling rate `fs` and blocks of `block_len` samples, in place
+    /// (nothing is allocated), and drops what was accumulated.
+    pub fn retune(&mut self, fs: f64, block_len: u32) {
+        for (k, c) in self.coeff.iter_mut().enumerate() {
+            *c = 2.0 * libm::cos(2.0 * PI * (self.f0_hz + k as f64 * self.df_hz) / fs);
+        }
+        self.block_len = block_len.max(1);
+        let step = 2.0 * PI / f64::from(self.block_len);
+        self.window_step = (libm::cos(step), libm::sin(step));
+        self.abandon_block();
+        for (p, c) in self.power.iter_mut().zip(self.counts.iter_mut()) {
+            *p = 0.0;
+            *c = 0;
+        }
+        self.blocks = 0;
+    }
+
     /// Leaves the harmonics of `fundamental_hz` (within `half_width_hz`) out of the blocks
     /// that end from now on: the lines of a periodic disturbance such as the encoder's tooth
     /// errors, which repeat every wheel revolution. `fundamental_hz <= 0` masks nothing.
@@ -213,6 +230,20 @@ mod tests {
         let (f, prominence) = bank.finish_window().unwrap();
         assert!((f - 44.3).abs() < 0.1, "{f}");
         assert!(prominence > 5.0);
+    }
+
+    #[test]
+    fn retuning_equals_building_anew() {
+        let mut fresh = GoertzelBank::new(28.0, 0.5, 81, 500.0, 1000);
+        let mut retuned = GoertzelBank::new(28.0, 0.5, 81, 1000.0, 2000);
+        retuned.push(1.0);
+        retuned.retune(500.0, 1000);
+        for i in 0..10_000 {
+            let x = libm::sin(2.0 * PI * 47.3 * i as f64 / 500.0);
+            fresh.push(x);
+            retuned.push(x);
+        }
+        assert_eq!(fresh.finish_window(), retuned.finish_window());
     }
 
     #[test]

@@ -174,6 +174,13 @@ impl Channel {
         }
     }
 
+    /// Retunes to a new sampling rate in place.
+    fn retune(&mut self, p: &SpectrumParams, fs: f64) {
+        self.high_pass = [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)];
+        let block_len = libm::round(p.block_s * fs).max(8.0) as u32;
+        self.bank.retune(fs, block_len);
+    }
+
     fn push(&mut self, x: f64) {
         let [a, b] = &mut self.high_pass;
         let y = b.step(a.step(x));
@@ -339,10 +346,11 @@ impl Detector for WheelSpectrum {
             return Evidence::unavailable(Unavailable::OutsideConditions);
         }
         if (rate / self.sample_rate_hz - 1.0).abs() > 1e-6 {
-            // A new sampling rate: rebuild the filters for it.
+            // A new sampling rate: retune the filters for it (nothing is allocated).
             self.sample_rate_hz = rate;
-            let channel = Channel::new(&p, rate);
-            self.channels = PerWheel::from_fn(|_| channel.clone());
+            for (_, c) in self.channels.iter_mut() {
+                c.retune(&p, rate);
+            }
         }
         self.window_speed.0 += speed;
         self.window_speed.1 += 1;

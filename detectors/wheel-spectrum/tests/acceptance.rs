@@ -141,3 +141,40 @@ fn learns_a_reference_near_the_true_resonance_and_snapshots_it() {
     assert_eq!(other.reference_hz(85.0 / 3.6), reference);
     assert!(other.restore(&saved[1..]).is_err());
 }
+
+mod random_input {
+    use itpms_core::{Block, Detector, PerWheel, Signal, VehicleContext, VehicleSample};
+    use itpms_wheel_spectrum::WheelSpectrum;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn never_panics_nor_gives_non_finite_or_unavailable_fault_evidence(
+            ticks in prop::collection::vec(
+                (-0.05..0.1f64, prop::array::uniform4(prop_oneof![Just(f64::NAN), 0.0..120.0f64]),
+                 prop::collection::vec(prop_oneof![Just(f64::INFINITY), -50.0..150.0f64], 0..20),
+                 prop_oneof![Just(1e-3), Just(0.0), Just(-1e-3), Just(2e-3)]),
+                1..120,
+            )
+        ) {
+            let ctx = VehicleContext::default();
+            let mut d = WheelSpectrum::new().unwrap();
+            let mut t = 0.0;
+            for (dt, speeds, values, period) in &ticks {
+                t += dt;
+                let block = Block { start_time_s: t, sample_period_s: *period, values };
+                let sample = VehicleSample {
+                    time_s: t,
+                    wheel_speed_radps: PerWheel::from_array(*speeds).map(Signal::Valid),
+                    wheel_speed_high_rate: PerWheel::splat(Some(block)),
+                    ..VehicleSample::default()
+                };
+                let e = d.update(&sample, &ctx);
+                prop_assert!(e.llr.iter().all(|(_, h)| h.0.iter().all(|x| x.is_finite())));
+                if !e.is_available() {
+                    prop_assert!(e.is_neutral());
+                }
+            }
+        }
+    }
+}

@@ -70,7 +70,8 @@ pub struct RadiusParams {
     pub rolling_accel_mps2: f64,
     /// Valid driving time to learn the tyres after a reset, s.
     pub learn_s: f64,
-    /// Memory of the slip-slope tracking of the axle contrast, s of valid driving.
+    /// Memory of the slip-slope tracking of the axle contrast, s of valid driving (turned into
+    /// a forgetting factor per tick at the usual 12 ms tick).
     pub axle_memory_s: f64,
     /// Largest |tractive acceleration| at which the axle contrast is monitored, m/s^2: the
     /// slip, and its error when the friction changes, grow with it.
