@@ -465,3 +465,56 @@ fn a_trailer_loads_the_hitch_and_pulls_the_driven_wheels() {
     assert!((added - 64.0).abs() < 1e-9);
     assert!(slip > 0.1, "{slip}");
 }
+
+#[test]
+fn regulation_procedures_deflate_during_the_stop_after_the_warm_soak() {
+    use itpms_sim::procedure::{self, DEFLATION_STOP_S, Standard, WARM_SOAK_S};
+    let vehicle = itpms_sim::VehicleParams::default();
+    let r141 = procedure::r141(&vehicle, 1);
+    assert_eq!(r141.len(), 6);
+    assert!(r141.iter().filter(|t| t.faulted_wheels.len() == 1).count() == 4);
+    let fmvss = procedure::fmvss138(&vehicle, 1);
+    assert!(
+        fmvss
+            .iter()
+            .all(|t| t.standard == Standard::Fmvss138 && t.limit_driving_s == 1200.0)
+    );
+    // The R141 puncture on FL: parked while the tyre loses its air, then driving on.
+    let test = &r141[0];
+    let cfg = SimConfig {
+        duration_s: WARM_SOAK_S + DEFLATION_STOP_S + 120.0,
+        ..test.config.clone()
+    };
+    let mut sim = Simulator::new(cfg).unwrap();
+    let (mut moving_while_deflating, mut warm, mut after) = (false, 0.0, 0.0);
+    let mut last_speed = 0.0;
+    while let Some(tick) = sim.next_tick().unwrap() {
+        let t = tick.sample.time_s;
+        let loss = tick.truth.air_loss.fl;
+        if loss > 0.0 && loss < 0.2 - 1e-9 && tick.truth.speed_mps > 0.1 {
+            if !moving_while_deflating {
+                println!(
+                    "moving at {t:.1} s, {:.1} m/s, loss {loss:.3}",
+                    tick.truth.speed_mps
+                );
+            }
+            moving_while_deflating = true;
+        }
+        if t < WARM_SOAK_S {
+            warm = tick.truth.pressure_kpa.fl;
+        }
+        after = tick.truth.pressure_kpa.fl;
+        last_speed = tick.truth.speed_mps;
+    }
+    println!(
+        "R141 puncture FL: warm {warm:.1} kPa before the stop, {after:.1} kPa driving on after it"
+    );
+    assert!(!moving_while_deflating, "the tyre is deflated while parked");
+    assert!(last_speed > 40.0 / 3.6, "driving on at test speed");
+    // 20 % of the air of a warm tyre: the warm gauge pressure drops by about a quarter.
+    assert!(
+        after / warm < 0.82 && after / warm > 0.7,
+        "{}",
+        after / warm
+    );
+}
