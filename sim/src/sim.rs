@@ -128,7 +128,7 @@ pub struct Tick<'a> {
     pub truth: &'a Truth,
 }
 
-#[derive(Clone, Debug)]
+#[derive(Clone, Copy, Debug)]
 struct Corner {
     x: Vector4<f64>,
     model: DiscreteCorner,
@@ -278,28 +278,16 @@ impl Simulator {
                 v.rear.placard_pressure_kpa * 1e3
             }
         });
-        let corner_params = |w: Wheel| {
-            let axle = if axle_of(w) == 0 { &v.front } else { &v.rear };
-            QuarterCarParams {
-                ms_kg: 0.0,
-                mus_kg: axle.unsprung_mass_kg,
-                ks_n_per_m: axle.spring_n_per_m,
-                bs_ns_per_m: axle.damper_ns_per_m,
-                kt_n_per_m: v.tyre.stiffness_at_placard_n_per_m,
-            }
-        };
-        let default_model = DiscreteCorner::new(QuarterCarParams::default(), STEP_S)?;
-        let mut corners = PerWheel::from_fn(|w| Corner {
+        // Placeholders: `refresh_models(true)` below builds every corner from the vehicle.
+        let placeholder = QuarterCarParams::default();
+        let default_model = DiscreteCorner::new(placeholder, STEP_S)?;
+        let corners = PerWheel::splat(Corner {
             x: Vector4::zeros(),
             model: default_model,
-            params: corner_params(w),
+            params: placeholder,
             accel: 0.0,
             road: 0.0,
         });
-        // Real models are built by `refresh_models` below.
-        for (_, c) in corners.iter_mut() {
-            c.params.ms_kg = f64::NAN;
-        }
         let r_nominal_m = v.tyre.unloaded_radius_m
             - v.tyre.radius_deflection_ratio * (v.curb_mass_kg / 4.0 * G)
                 / v.tyre.stiffness_at_placard_n_per_m;
