@@ -296,6 +296,15 @@ impl RadiusDeviation {
         }
     }
 
+    /// Empties the sums of the block in progress.
+    fn clear_block_sums(&mut self) {
+        self.block_side = [0.0; 2];
+        self.block_axle = 0.0;
+        self.block_axle_n = 0;
+        self.block_moments = PerWheel::splat(Welford::default());
+        self.block_traction2 = 0.0;
+    }
+
     /// The latest block's side contrasts (front, rear) and the axle intercept change, as
     /// residuals against the learned model (fractions of radius): for diagnostics.
     pub fn contrasts(&self) -> [f64; 3] {
@@ -321,11 +330,7 @@ impl Detector for RadiusDeviation {
         if let Err(reason) = self.clock.advance(sample.time_s) {
             if reason == Unavailable::TimeGap {
                 self.block.forget();
-                self.block_side = [0.0; 2];
-                self.block_axle = 0.0;
-                self.block_axle_n = 0;
-                self.block_moments = PerWheel::splat(Welford::default());
-                self.block_traction2 = 0.0;
+                self.clear_block_sums();
             }
             return Evidence::unavailable(reason);
         }
@@ -405,11 +410,7 @@ impl Detector for RadiusDeviation {
                     self.axle_sd_blocks.add(self.block_axle / n);
                 }
                 self.block.restart();
-                self.block_side = [0.0; 2];
-                self.block_axle = 0.0;
-                self.block_axle_n = 0;
-                self.block_moments = PerWheel::splat(Welford::default());
-                self.block_traction2 = 0.0;
+                self.clear_block_sums();
             }
             for ((sum, m), c) in self.block_side.iter_mut().zip(&self.side).zip(contrast) {
                 *sum += c - phi_side.dot(m.theta());
@@ -418,11 +419,7 @@ impl Detector for RadiusDeviation {
             if self.learned() {
                 // Monitoring starts with a fresh block.
                 self.block.restart();
-                self.block_side = [0.0; 2];
-                self.block_axle = 0.0;
-                self.block_axle_n = 0;
-                self.block_moments = PerWheel::splat(Welford::default());
-                self.block_traction2 = 0.0;
+                self.clear_block_sums();
                 // From here on the axle model forgets, so that its slip slope follows the
                 // road's friction; its intercept is compared with this baseline.
                 self.axle_baseline = self.axle.theta()[0];
@@ -644,12 +641,8 @@ impl Detector for RadiusDeviation {
             });
         }
         next.block.forget();
-        next.block_side = [0.0; 2];
-        next.block_axle = 0.0;
-        next.block_axle_n = 0;
-        next.block_moments = PerWheel::splat(Welford::default());
+        next.clear_block_sums();
         next.axle_running = [0.0; 2];
-        next.block_traction2 = 0.0;
         next.clock.reset();
         *self = next;
         Ok(())
