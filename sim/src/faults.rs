@@ -181,6 +181,23 @@ fn parse_percent_loss(s: &str) -> Result<f64, SimError> {
     Ok(-v / 100.0)
 }
 
+/// A signed mass such as `+300kg`, within `+-limit_kg`.
+fn parse_mass(s: &str, limit_kg: f64) -> Result<f64, SimError> {
+    let t = s.trim();
+    let body = t
+        .strip_suffix("kg")
+        .ok_or_else(|| SimError::Spec(format!("`{t}` must be a mass such as +300kg")))?;
+    let mass: f64 = body
+        .parse()
+        .map_err(|_| SimError::Spec(format!("`{t}` is not a mass")))?;
+    if !(mass.is_finite() && mass.abs() <= limit_kg) {
+        return Err(SimError::Spec(format!(
+            "`{t}` must be within +-{limit_kg} kg"
+        )));
+    }
+    Ok(mass)
+}
+
 fn parse_wheels(s: &str) -> Result<WheelSet, SimError> {
     let set: WheelSet = s
         .parse()
@@ -231,16 +248,7 @@ impl FromStr for Fault {
                 parse_percent_loss(pct).map_err(|e| err(e.to_string()))?,
             ),
             ["load", kg, rest @ ..] => {
-                let body = kg
-                    .trim()
-                    .strip_suffix("kg")
-                    .ok_or_else(|| err(format!("`{kg}` must be a mass such as +300kg")))?;
-                let mass: f64 = body
-                    .parse()
-                    .map_err(|_| err(format!("`{kg}` is not a mass")))?;
-                if !(mass.is_finite() && mass.abs() <= 2000.0) {
-                    return Err(err(format!("`{kg}` must be within +-2000 kg")));
-                }
+                let mass = parse_mass(kg, 2000.0).map_err(|e| err(e.to_string()))?;
                 let place = match rest {
                     [] | ["center"] => LoadPlace::Center,
                     ["front"] => LoadPlace::Front,
@@ -257,17 +265,7 @@ impl FromStr for Fault {
                 FaultKind::Load(mass, place)
             }
             ["trailer", kg] => {
-                let body = kg
-                    .trim()
-                    .strip_suffix("kg")
-                    .ok_or_else(|| err(format!("`{kg}` must be a mass such as +800kg")))?;
-                let mass: f64 = body
-                    .parse()
-                    .map_err(|_| err(format!("`{kg}` is not a mass")))?;
-                if !(mass.is_finite() && mass.abs() <= 3500.0) {
-                    return Err(err(format!("`{kg}` must be within +-3500 kg")));
-                }
-                FaultKind::Trailer(mass)
+                FaultKind::Trailer(parse_mass(kg, 3500.0).map_err(|e| err(e.to_string()))?)
             }
             ["reset"] => FaultKind::Reset,
             ["tyre-change", wheels] => {
