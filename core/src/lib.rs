@@ -62,7 +62,7 @@ pub use error::{Error, ErrorKind};
 pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
 pub use geometry::{DrivenAxle, VehicleGeometry};
 pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
-pub use rls::Rls;
+pub use rls::{ParameterEstimator, Rls};
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};

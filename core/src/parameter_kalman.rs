@@ -4,7 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::Error;
-use crate::rls::gain_step;
+use crate::rls::{ParameterEstimator, check_state, gain_step};
 
 /// Kalman estimate of `theta` in `y = phi^T theta + v` when `theta` drifts as a random walk:
 /// `theta(k+1) = theta(k) + w`, `w ~ N(0, Rw I)`, `v ~ N(0, Rv)` (thesis 5.4: the "tuned"
@@ -29,7 +29,7 @@ pub struct ParameterKalman<const N: usize> {
     theta: SVector<f64, N>,
     p: SMatrix<f64, N, N>,
     p0: f64,
-    rw: f64,
+    rw: SVector<f64, N>,
     rv: f64,
 }
 
@@ -37,8 +37,22 @@ impl<const N: usize> ParameterKalman<N> {
     /// A filter starting at `theta0` with covariance `p0 I`, random-walk variance `rw` per
     /// step (>= 0) and measurement-noise variance `rv` (> 0).
     pub fn new(theta0: SVector<f64, N>, p0: f64, rw: f64, rv: f64) -> Result<Self, Error> {
+        Self::with_drift(theta0, p0, SVector::repeat(rw), rv)
+    }
+
+    /// A filter whose parameters drift at their own rates: random-walk variance `rw[i]` per
+    /// step for parameter `i` (the thesis's tuned filter expects the parameters a fault
+    /// moves to move).
+    pub fn with_drift(
+        theta0: SVector<f64, N>,
+        p0: f64,
+        rw: SVector<f64, N>,
+        rv: f64,
+    ) -> Result<Self, Error> {
         Error::check_positive("kalman_p0", p0)?;
-        Error::check_range("kalman_rw", rw, 0.0, f64::MAX)?;
+        for &r in rw.iter() {
+            Error::check_range("kalman_rw", r, 0.0, f64::MAX)?;
+        }
         Error::check_positive("kalman_rv", rv)?;
         if theta0.iter().any(|t| !t.is_finite()) {
             return Err(Error::InvalidParameter {
@@ -60,18 +74,37 @@ impl<const N: usize> ParameterKalman<N> {
     /// Non-finite data are ignored (returns NaN), and a covariance that stops being finite
     /// is reset to `p0 I`.
     pub fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64 {
-        if !y.is_finite() || phi.iter().any(|x| !x.is_finite()) {
+        self.step(phi, phi, y)
+    }
+
+    /// One update with instruments `zeta` in the gain (the instrumental-variable form):
+    /// unbiased where the plain update is biased by noise in the regressors.
+    pub fn update_instrumental(
+        &mut self,
+        phi: &SVector<f64, N>,
+        zeta: &SVector<f64, N>,
+        y: f64,
+    ) -> f64 {
+        self.step(phi, zeta, y)
+    }
+
+    fn step(&mut self, phi: &SVector<f64, N>, zeta: &SVector<f64, N>, y: f64) -> f64 {
+        if !y.is_finite() || phi.iter().chain(zeta.iter()).any(|x| !x.is_finite()) {
             return f64::NAN;
         }
-        let predicted = self.p + SMatrix::<f64, N, N>::identity() * self.rw;
+        let predicted = self.p + SMatrix::<f64, N, N>::from_diagonal(&self.rw);
         let err = y - phi.dot(&self.theta);
-        let Some((theta, p)) = gain_step(&self.theta, &predicted, phi, err, self.rv) else {
+        let Some((theta, p)) = gain_step(&self.theta, &predicted, phi, zeta, err, self.rv) else {
             self.reset_covariance();
             return err;
         };
         if theta.iter().all(|t| t.is_finite()) && p.iter().all(|x| x.is_finite()) {
             self.theta = theta;
-            self.p = (p + p.transpose()) * 0.5;
+            self.p = if phi == zeta {
+                (p + p.transpose()) * 0.5
+            } else {
+                p
+            };
         } else {
             self.reset_covariance();
         }
@@ -91,6 +124,41 @@ impl<const N: usize> ParameterKalman<N> {
     /// Resets the covariance to `p0 I` (the estimate is kept).
     pub fn reset_covariance(&mut self) {
         self.p = SMatrix::identity() * self.p0;
+    }
+
+    /// Sets the estimate and covariance (from a snapshot or a safe set); refuses non-finite
+    /// values.
+    pub fn set(&mut self, theta: SVector<f64, N>, p: SMatrix<f64, N, N>) -> Result<(), Error> {
+        check_state(&theta, &p)?;
+        self.theta = theta;
+        self.p = p;
+        Ok(())
+    }
+}
+
+impl<const N: usize> ParameterEstimator<N> for ParameterKalman<N> {
+    fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64 {
+        ParameterKalman::update(self, phi, y)
+    }
+    fn update_instrumental(
+        &mut self,
+        phi: &SVector<f64, N>,
+        zeta: &SVector<f64, N>,
+        y: f64,
+    ) -> f64 {
+        ParameterKalman::update_instrumental(self, phi, zeta, y)
+    }
+    fn theta(&self) -> &SVector<f64, N> {
+        ParameterKalman::theta(self)
+    }
+    fn covariance(&self) -> &SMatrix<f64, N, N> {
+        ParameterKalman::covariance(self)
+    }
+    fn set(&mut self, theta: SVector<f64, N>, p: SMatrix<f64, N, N>) -> Result<(), Error> {
+        ParameterKalman::set(self, theta, p)
+    }
+    fn reset_covariance(&mut self) {
+        ParameterKalman::reset_covariance(self);
     }
 }
 

@@ -6,22 +6,60 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::Error;
 
 /// The measurement update shared by RLS and the parameter Kalman filter: with gain
-/// `K = P phi / (r + phi^T P phi)`, the new estimate `theta + K err` and `P - K (P phi)^T`;
-/// `None` when the denominator is not a positive finite number.
+/// `K = P zeta / (r + phi^T P zeta)`, the new estimate `theta + K err` and
+/// `P - K (phi^T P)`; `zeta = phi` is least squares, another `zeta` is the instrumental
+/// variable form. `None` when the denominator is not a positive finite number.
 pub(crate) fn gain_step<const N: usize>(
     theta: &SVector<f64, N>,
     p: &SMatrix<f64, N, N>,
     phi: &SVector<f64, N>,
+    zeta: &SVector<f64, N>,
     err: f64,
     r: f64,
 ) -> Option<(SVector<f64, N>, SMatrix<f64, N, N>)> {
-    let p_phi = p * phi;
-    let denom = r + phi.dot(&p_phi);
+    let p_zeta = p * zeta;
+    let denom = r + phi.dot(&p_zeta);
     if !(denom.is_finite() && denom > 0.0) {
         return None;
     }
-    let gain = p_phi / denom;
-    Some((theta + gain * err, p - gain * p_phi.transpose()))
+    let gain = p_zeta / denom;
+    let phi_p = p.tr_mul(phi);
+    Some((theta + gain * err, p - gain * phi_p.transpose()))
+}
+
+/// A recursive estimator of `theta` in `y = phi^T theta + e` ([`Rls`], [`ParameterKalman`]),
+/// so that a method such as cautious least squares can run on either.
+///
+/// [`ParameterKalman`]: crate::ParameterKalman
+pub trait ParameterEstimator<const N: usize> {
+    /// One measurement update; returns the a-priori prediction error (NaN for ignored data).
+    fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64;
+    /// One instrumental-variable update with instruments `zeta`.
+    fn update_instrumental(&mut self, phi: &SVector<f64, N>, zeta: &SVector<f64, N>, y: f64)
+    -> f64;
+    /// The estimate.
+    fn theta(&self) -> &SVector<f64, N>;
+    /// The covariance of the estimate.
+    fn covariance(&self) -> &SMatrix<f64, N, N>;
+    /// Sets the estimate and covariance; refuses non-finite values.
+    fn set(&mut self, theta: SVector<f64, N>, p: SMatrix<f64, N, N>) -> Result<(), Error>;
+    /// Resets the covariance to its initial value (keeps the estimate).
+    fn reset_covariance(&mut self);
+}
+
+/// Checks an estimator state for [`ParameterEstimator::set`].
+pub(crate) fn check_state<const N: usize>(
+    theta: &SVector<f64, N>,
+    p: &SMatrix<f64, N, N>,
+) -> Result<(), Error> {
+    if theta.iter().chain(p.iter()).any(|x| !x.is_finite()) {
+        return Err(Error::InvalidParameter {
+            name: "estimator_state",
+            value: f64::NAN,
+            reason: "estimate and covariance must be finite",
+        });
+    }
+    Ok(())
 }
 
 /// RLS estimate of `theta` in `y = phi^T theta + e`, with forgetting factor `lambda`
@@ -71,18 +109,36 @@ impl<const N: usize> Rls<N> {
     /// One update; returns the a-priori prediction error. Non-finite data are ignored
     /// (returns NaN), and a covariance that stops being finite is reset to `p0 I`.
     pub fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64 {
-        if !y.is_finite() || phi.iter().any(|x| !x.is_finite()) {
+        self.step(phi, phi, y)
+    }
+
+    /// One recursive instrumental-variable update with instruments `zeta` (correlated with
+    /// the regressor `phi`, not with the noise): unbiased where least squares is biased by
+    /// noise in the regressors. Returns the a-priori prediction error.
+    pub fn update_instrumental(
+        &mut self,
+        phi: &SVector<f64, N>,
+        zeta: &SVector<f64, N>,
+        y: f64,
+    ) -> f64 {
+        self.step(phi, zeta, y)
+    }
+
+    fn step(&mut self, phi: &SVector<f64, N>, zeta: &SVector<f64, N>, y: f64) -> f64 {
+        if !y.is_finite() || phi.iter().chain(zeta.iter()).any(|x| !x.is_finite()) {
             return f64::NAN;
         }
         let err = y - phi.dot(&self.theta);
-        let Some((theta, p)) = gain_step(&self.theta, &self.p, phi, err, self.lambda) else {
+        let Some((theta, p)) = gain_step(&self.theta, &self.p, phi, zeta, err, self.lambda) else {
             self.reset_covariance();
             return err;
         };
         self.theta = theta;
         self.p = p / self.lambda;
-        // Keep P symmetric.
-        self.p = (self.p + self.p.transpose()) * 0.5;
+        if phi == zeta {
+            // Least squares: keep P symmetric.
+            self.p = (self.p + self.p.transpose()) * 0.5;
+        }
         if self.p.iter().any(|x| !x.is_finite()) || self.theta.iter().any(|x| !x.is_finite()) {
             self.theta = self.theta.map(|x| if x.is_finite() { x } else { 0.0 });
             self.reset_covariance();
@@ -108,16 +164,36 @@ impl<const N: usize> Rls<N> {
     /// Sets the estimate and covariance (from a snapshot or a safe set); refuses non-finite
     /// values.
     pub fn set(&mut self, theta: SVector<f64, N>, p: SMatrix<f64, N, N>) -> Result<(), Error> {
-        if theta.iter().chain(p.iter()).any(|x| !x.is_finite()) {
-            return Err(Error::InvalidParameter {
-                name: "rls_state",
-                value: f64::NAN,
-                reason: "estimate and covariance must be finite",
-            });
-        }
+        check_state(&theta, &p)?;
         self.theta = theta;
         self.p = p;
         Ok(())
+    }
+}
+
+impl<const N: usize> ParameterEstimator<N> for Rls<N> {
+    fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64 {
+        Rls::update(self, phi, y)
+    }
+    fn update_instrumental(
+        &mut self,
+        phi: &SVector<f64, N>,
+        zeta: &SVector<f64, N>,
+        y: f64,
+    ) -> f64 {
+        Rls::update_instrumental(self, phi, zeta, y)
+    }
+    fn theta(&self) -> &SVector<f64, N> {
+        Rls::theta(self)
+    }
+    fn covariance(&self) -> &SMatrix<f64, N, N> {
+        Rls::covariance(self)
+    }
+    fn set(&mut self, theta: SVector<f64, N>, p: SMatrix<f64, N, N>) -> Result<(), Error> {
+        Rls::set(self, theta, p)
+    }
+    fn reset_covariance(&mut self) {
+        Rls::reset_covariance(self);
     }
 }
 

@@ -104,14 +104,17 @@ pub struct VehicleSample<'a> {
     pub chassis_accel_mps2: PerWheel<Signal<f64>>,
     /// Suspension deflection at each corner (body minus wheel position), m.
     pub suspension_deflection_m: PerWheel<Signal<f64>>,
-    /// Road height under each wheel, m, where a preview sensor or a test rig provides it.
-    pub road_height_m: PerWheel<Signal<f64>>,
+    /// Road input: the road height under each wheel, m, where a road-preview sensor or a
+    /// test rig provides it.
+    pub road_input_m: PerWheel<Signal<f64>>,
     /// High-rate wheel-speed blocks, rad/s.
     pub wheel_speed_high_rate: PerWheel<Option<Block<'a>>>,
     /// Tooth-edge times of the wheel-speed sensors.
     pub tooth_times: PerWheel<Option<ToothTimes<'a>>>,
     /// High-rate chassis vertical acceleration blocks, m/s^2.
     pub chassis_accel_high_rate: PerWheel<Option<Block<'a>>>,
+    /// High-rate road-input blocks (road height under each wheel), m.
+    pub road_input_high_rate: PerWheel<Option<Block<'a>>>,
 }
 
 fn all_finite(signals: &PerWheel<Signal<f64>>) -> bool {
@@ -157,7 +160,7 @@ impl VehicleSample<'_> {
             all_finite(&self.suspension_deflection_m),
             SignalId::SuspensionDeflection,
         );
-        add(all_finite(&self.road_height_m), SignalId::RoadHeight);
+        add(all_finite(&self.road_input_m), SignalId::RoadInput);
         add(
             self.wheel_speed_high_rate
                 .iter()
@@ -175,6 +178,12 @@ impl VehicleSample<'_> {
                 .iter()
                 .all(|(_, b)| b.is_some_and(|b| b.is_well_formed())),
             SignalId::HighRateChassisAccel,
+        );
+        add(
+            self.road_input_high_rate
+                .iter()
+                .all(|(_, b)| b.is_some_and(|b| b.is_well_formed())),
+            SignalId::HighRateRoadInput,
         );
         set
     }
@@ -200,10 +209,11 @@ impl VehicleSample<'_> {
             accel_lat_mps2: neg(self.accel_lat_mps2),
             chassis_accel_mps2: self.chassis_accel_mps2.mirrored_left_right(),
             suspension_deflection_m: self.suspension_deflection_m.mirrored_left_right(),
-            road_height_m: self.road_height_m.mirrored_left_right(),
+            road_input_m: self.road_input_m.mirrored_left_right(),
             wheel_speed_high_rate: self.wheel_speed_high_rate.mirrored_left_right(),
             tooth_times: self.tooth_times.mirrored_left_right(),
             chassis_accel_high_rate: self.chassis_accel_high_rate.mirrored_left_right(),
+            road_input_high_rate: self.road_input_high_rate.mirrored_left_right(),
             ..*self
         }
     }

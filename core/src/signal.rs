@@ -96,8 +96,8 @@ pub enum SignalId {
     ChassisAccel,
     /// Per-corner suspension deflection (ride height).
     SuspensionDeflection,
-    /// Road height under each wheel (road-preview sensor or test rig).
-    RoadHeight,
+    /// Road input: road height under each wheel, from a road-preview sensor or a test rig.
+    RoadInput,
     /// High-rate wheel-speed blocks.
     HighRateWheelSpeed,
     /// Wheel-speed tooth-time blocks.
@@ -106,11 +106,13 @@ pub enum SignalId {
     HighRateChassisAccel,
     /// Door and tailgate switches.
     Door,
+    /// High-rate road-input blocks (road-preview sensor or test rig).
+    HighRateRoadInput,
 }
 
 impl SignalId {
     /// Every signal identifier.
-    pub const ALL: [SignalId; 18] = [
+    pub const ALL: [SignalId; 19] = [
         SignalId::WheelSpeed,
         SignalId::SteeringWheelAngle,
         SignalId::YawRate,
@@ -124,11 +126,12 @@ impl SignalId {
         SignalId::AmbientTemperature,
         SignalId::ChassisAccel,
         SignalId::SuspensionDeflection,
-        SignalId::RoadHeight,
+        SignalId::RoadInput,
         SignalId::HighRateWheelSpeed,
         SignalId::ToothTimes,
         SignalId::HighRateChassisAccel,
         SignalId::Door,
+        SignalId::HighRateRoadInput,
     ];
 
     /// The snake-case name used in files and messages.
@@ -147,11 +150,12 @@ impl SignalId {
             SignalId::AmbientTemperature => "ambient_temperature",
             SignalId::ChassisAccel => "chassis_accel",
             SignalId::SuspensionDeflection => "suspension_deflection",
-            SignalId::RoadHeight => "road_height",
+            SignalId::RoadInput => "road_input",
             SignalId::HighRateWheelSpeed => "high_rate_wheel_speed",
             SignalId::ToothTimes => "tooth_times",
             SignalId::HighRateChassisAccel => "high_rate_chassis_accel",
             SignalId::Door => "door",
+            SignalId::HighRateRoadInput => "high_rate_road_input",
         }
     }
 }
@@ -226,7 +230,10 @@ mod tests {
         assert_eq!(have.first_missing(req), Some(SignalId::GpsSpeed));
         assert!(have.with(SignalId::GpsSpeed).contains_all(req));
         assert_eq!(req.iter().count(), 2);
-        assert_eq!(SignalId::ALL.len(), SignalId::Door as usize + 1);
+        assert_eq!(
+            SignalId::ALL.len(),
+            SignalId::HighRateRoadInput as usize + 1
+        );
     }
 
     #[test]

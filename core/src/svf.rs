@@ -3,10 +3,14 @@
 //!
 //! The filter `F(s) = lambda^N / (s + lambda)^N` (unity DC gain) is realised as a chain whose
 //! states are the filtered signal and its first `N - 1` derivatives, `x = [y_f, y_f', ...]`;
-//! the `N`-th derivative follows from the input. Between samples the input is held (zero-order
-//! hold) and the chain is advanced exactly, `x(k+1) = Ad x(k) + Bd y(k)` with
-//! `Ad = exp(A T)` and `Bd = A^-1 (Ad - I) b`, recomputed in place when the step changes (CAN
-//! timing jitters), so nothing is allocated.
+//! the `N`-th derivative follows from the input. Between samples the input is either held
+//! ([`StateVariableFilter::step`], zero-order hold: `x(k+1) = Ad x(k) + G0 y(k)`) or joined
+//! by a straight line ([`StateVariableFilter::step_linear`], first-order hold:
+//! `x(k+1) = Ad x(k) + G0 y(k) + G1 (y(k+1) - y(k)) / T`), and the chain is advanced exactly
+//! with `Ad = exp(A T)`, `G0 = A^-1 (Ad - I) b` and `G1 = A^-1 (G0 - T b)`, recomputed in
+//! place when the step changes (CAN timing jitters), so nothing is allocated. The linear
+//! join suits a smooth sampled signal (a sampled acceleration): its error is second order in
+//! the step where the hold's is first order (half a step of delay).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -56,6 +60,8 @@ pub struct StateVariableFilter<const N: usize> {
     b: SVector<f64, N>,
     ad: SMatrix<f64, N, N>,
     bd: SVector<f64, N>,
+    /// First-order-hold input matrix `G1` (see the module documentation).
+    b1: SVector<f64, N>,
     dt_s: f64,
     x: SVector<f64, N>,
     input: f64,
@@ -98,6 +104,7 @@ impl<const N: usize> StateVariableFilter<N> {
             b,
             ad: SMatrix::identity(),
             bd: SVector::zeros(),
+            b1: SVector::zeros(),
             dt_s: f64::NAN,
             x: SVector::zeros(),
             input: 0.0,
@@ -112,20 +119,49 @@ impl<const N: usize> StateVariableFilter<N> {
     /// Advances by `dt_s` with the input `y` held over the step (its value from this tick
     /// on); a non-finite `y` or step leaves the filter as it was.
     pub fn step(&mut self, y: f64, dt_s: f64) {
-        if !(y.is_finite() && dt_s.is_finite() && dt_s > 0.0) {
+        if !(y.is_finite() && self.prepare(dt_s)) {
             return;
+        }
+        self.x = self.ad * self.x + self.bd * y;
+        self.input = y;
+    }
+
+    /// Advances by `dt_s` with the input moving linearly from the previous input to `y`
+    /// (first-order hold: exact for a piecewise-linear input); `y` is the input at the end
+    /// of the step. A non-finite `y` or step leaves the filter as it was.
+    pub fn step_linear(&mut self, y: f64, dt_s: f64) {
+        if !(y.is_finite() && self.prepare(dt_s)) {
+            return;
+        }
+        let slope = (y - self.input) / dt_s;
+        self.x = self.ad * self.x + self.bd * self.input + self.b1 * slope;
+        self.input = y;
+    }
+
+    /// Sets the transition matrices for a step of `dt_s`; false for an unusable step.
+    fn prepare(&mut self, dt_s: f64) -> bool {
+        if !(dt_s.is_finite() && dt_s > 0.0) {
+            return false;
         }
         if (dt_s / self.dt_s - 1.0).abs() > 1e-12 || self.dt_s.is_nan() {
             let ad = expm(&(self.a * dt_s));
             let Some(inv) = self.a.try_inverse() else {
-                return;
+                return false;
             };
             self.ad = ad;
             self.bd = inv * (ad - SMatrix::<f64, N, N>::identity()) * self.b;
+            self.b1 = inv * (self.bd - self.b * dt_s);
             self.dt_s = dt_s;
         }
-        self.x = self.ad * self.x + self.bd * y;
-        self.input = y;
+        true
+    }
+
+    /// Sets the input the next [`StateVariableFilter::step_linear`] starts from without
+    /// moving the filter (the first sample after a start or a gap).
+    pub fn set_input(&mut self, y: f64) {
+        if y.is_finite() {
+            self.input = y;
+        }
     }
 
     /// The `i`-th filtered derivative, `s^i F(s) y`, for `i` in `0..=N` (NaN beyond); the
@@ -216,6 +252,35 @@ mod tests {
         assert!((f.derivative(1) - gain * w * (w * t - lag).cos()).abs() < 1e-5);
     }
 
+    /// A ramp is piecewise linear: the linear join is exact where the hold lags half a step.
+    #[test]
+    fn linear_join_is_exact_for_a_ramp() {
+        let lambda: f64 = 6.0;
+        let mut lin = StateVariableFilter::<2>::new(lambda).unwrap();
+        let mut held = lin;
+        let dt = 0.05;
+        let mut t: f64 = 0.0;
+        for _ in 0..100 {
+            t += dt;
+            lin.step_linear(t, dt);
+            held.step(t, dt);
+        }
+        // A unit ramp through lambda^2/(s+lambda)^2: y_f = t - 2/lambda + (2/lambda + t) e^-lt.
+        let exact = t - 2.0 / lambda + (2.0 / lambda + t) * (-lambda * t).exp();
+        assert!(
+            (lin.derivative(0) - exact).abs() < 1e-12,
+            "{}",
+            lin.derivative(0)
+        );
+        // The hold of each end value runs half a step ahead of the ramp.
+        assert!((held.derivative(0) - exact - dt / 2.0).abs() < 1e-3 * dt);
+        // y_f' = 1 - (1 + lambda t) e^-lt, and the second derivative from the latest input.
+        let d1 = 1.0 - (1.0 + lambda * t) * (-lambda * t).exp();
+        assert!((lin.derivative(1) - d1).abs() < 1e-12);
+        let d2 = lambda * lambda * t * (-lambda * t).exp();
+        assert!((lin.derivative(2) - d2).abs() < 1e-10);
+    }
+
     #[test]
     fn bad_input_changes_nothing() {
         let mut f = StateVariableFilter::<3>::new(10.0).unwrap();
@@ -224,6 +289,8 @@ mod tests {
         f.step(f64::NAN, 0.01);
         f.step(1.0, -1.0);
         f.step(1.0, f64::INFINITY);
+        f.step_linear(f64::NAN, 0.01);
+        f.step_linear(1.0, 0.0);
         assert_eq!(f, before);
         assert!(StateVariableFilter::<3>::new(0.0).is_err());
         assert!(StateVariableFilter::<0>::new(1.0).is_err());

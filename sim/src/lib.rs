@@ -29,6 +29,7 @@ mod cycle;
 mod faults;
 pub mod harness;
 pub mod procedure;
+pub mod rig;
 mod rng;
 mod road;
 mod sim;

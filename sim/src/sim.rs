@@ -218,6 +218,7 @@ pub struct Simulator {
     hr_wheel: PerWheel<Vec<f64>>,
     teeth: PerWheel<Vec<f64>>,
     hr_chassis: PerWheel<Vec<f64>>,
+    hr_road: PerWheel<Vec<f64>>,
     block_start_s: f64,
     chassis_start_s: f64,
     r_nominal_m: f64,
@@ -364,6 +365,7 @@ impl Simulator {
             hr_wheel: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
             teeth: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
             hr_chassis: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
+            hr_road: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
             block_start_s: 0.0,
             chassis_start_s: 0.0,
             r_nominal_m,
@@ -654,6 +656,7 @@ impl Simulator {
             self.hr_wheel[w].clear();
             self.teeth[w].clear();
             self.hr_chassis[w].clear();
+            self.hr_road[w].clear();
         }
         self.block_start_s = self.t;
         self.chassis_start_s = self.t;
@@ -915,6 +918,14 @@ impl Simulator {
                 if buf.len() < buf.capacity() {
                     buf.push(v);
                 }
+                if veh.sensors.road_preview {
+                    let h = self.corners[w].road
+                        + veh.sensors.road_preview_noise_m * self.noise.normal();
+                    let buf = &mut self.hr_road[w];
+                    if buf.len() < buf.capacity() {
+                        buf.push(h);
+                    }
+                }
             }
         }
         // Tyre temperatures, 10 times a second; models follow the pressures.
@@ -976,6 +987,7 @@ impl Simulator {
             self.hr_wheel[w].clear();
             self.teeth[w].clear();
             self.hr_chassis[w].clear();
+            self.hr_road[w].clear();
         }
         self.truth.reset = false;
         self.truth.ignition_restart = false;
@@ -1126,7 +1138,7 @@ impl Simulator {
             ambient_temperature_k: Signal::Valid((self.ambient_k() * 2.0).round() / 2.0),
             chassis_accel_mps2: chassis_accel,
             suspension_deflection_m: deflection,
-            road_height_m: preview,
+            road_input_m: preview,
             wheel_speed_high_rate: PerWheel::from_fn(|w| {
                 let values = self.hr_wheel[w].as_slice();
                 (!values.is_empty()).then_some(Block {
@@ -1143,6 +1155,14 @@ impl Simulator {
             }),
             chassis_accel_high_rate: PerWheel::from_fn(|w| {
                 let values = self.hr_chassis[w].as_slice();
+                (!values.is_empty()).then_some(Block {
+                    start_time_s: self.chassis_start_s,
+                    sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,
+                    values,
+                })
+            }),
+            road_input_high_rate: PerWheel::from_fn(|w| {
+                let values = self.hr_road[w].as_slice();
                 (!values.is_empty()).then_some(Block {
                     start_time_s: self.chassis_start_s,
                     sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,

@@ -2,11 +2,16 @@
 
 mod discrete;
 mod quarter_car;
+mod regression;
 mod tyre;
 
 pub use discrete::{DiscreteTransferFunction, Discretisation};
 pub use nalgebra::Complex;
 pub use quarter_car::{QuarterCar, QuarterCarParams, StateSpace, TransferFunction};
+pub use regression::{
+    AuxiliaryModel, COEFFICIENT_NAMES, COEFFICIENTS, Coefficients, ContinuousRegressor,
+    Instruments, Ratios,
+};
 pub use tyre::{
     STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams, gauge_pressure_at_temperature,
 };

@@ -1,0 +1,6 @@
+//! # itpms-cls
+//!
+//! Cautious least squares (thesis 5.4).
+#![no_std]
+
+extern crate alloc;
