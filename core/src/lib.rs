@@ -36,6 +36,7 @@ extern crate std;
 
 mod clock;
 mod context;
+mod corner_monitor;
 mod decision;
 mod detector;
 mod diagnosis;
@@ -55,6 +56,9 @@ mod zone;
 
 pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
+pub use corner_monitor::{
+    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITORED, MonitorParams,
+};
 pub use decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 pub use detector::Detector;
 pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};

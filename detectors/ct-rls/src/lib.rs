@@ -10,6 +10,8 @@
 
 extern crate alloc;
 
+mod detector;
 mod estimator;
 
+pub use detector::{CtParams, CtRls};
 pub use estimator::{CtEstimator, Method};

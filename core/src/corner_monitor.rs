@@ -1,0 +1,429 @@
+//! What the model-based detectors share: feeding each corner's road input and chassis
+//! acceleration to an estimator ([`CornerFeed`]), and testing a corner's estimated physical
+//! ratios against what was learned after a reset ([`CornerMonitor`]).
+
+use serde::{Deserialize, Serialize};
+
+use crate::clock::TickClock;
+use crate::decision::{Cusum, gaussian_shift_llr};
+use crate::error::Error;
+use crate::evidence::{Hypothesis, Unavailable};
+use crate::model::Ratios;
+use crate::sample::{Block, VehicleSample};
+use crate::signal::SignalId;
+use crate::wheel::{PerWheel, Wheel};
+use crate::wheel_inputs::{BlockTimer, Welford};
+
+/// Settings of [`CornerFeed`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FeedParams {
+    /// Below this speed the road excites the corners too little to estimate from, m/s.
+    pub min_speed_mps: f64,
+    /// Length of a block of valid driving, s.
+    pub block_s: f64,
+    /// Rolling radius that turns wheel speed into vehicle speed when the bus has no
+    /// reference speed, m.
+    pub rolling_radius_m: f64,
+}
+
+impl Default for FeedParams {
+    fn default() -> Self {
+        FeedParams {
+            min_speed_mps: 20.0 / 3.6,
+            block_s: 10.0,
+            rolling_radius_m: 0.31,
+        }
+    }
+}
+
+impl FeedParams {
+    /// Checks the settings, naming the field in the error.
+    pub fn check(&self) -> Result<(), Error> {
+        Error::check_range("min_speed_mps", self.min_speed_mps, 0.0, 100.0)?;
+        Error::check_range("block_s", self.block_s, 0.1, 3600.0)?;
+        Error::check_range("rolling_radius_m", self.rolling_radius_m, 0.1, 1.0)?;
+        Ok(())
+    }
+}
+
+/// One corner's share of a tick: aligned samples of road input `u` (m) and chassis
+/// acceleration `y` (m/s^2), `period_s` apart.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CornerData<'a> {
+    /// The corner.
+    pub wheel: Wheel,
+    /// Road input samples, m.
+    pub u: &'a [f64],
+    /// Chassis acceleration samples, m/s^2.
+    pub y: &'a [f64],
+    /// Sample spacing, s.
+    pub period_s: f64,
+    /// The data do not continue the previous tick's (a gap): restart the filters.
+    pub restart: bool,
+    /// The vehicle is inside the estimation conditions (speed): update the estimates.
+    pub valid: bool,
+}
+
+/// Reads each corner's high-rate road input and chassis acceleration from the ticks, checks
+/// that they line up and continue each other, and keeps time of valid driving in blocks.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CornerFeed {
+    params: FeedParams,
+    clock: TickClock,
+    /// End time of the previous block of each corner (start of the next sample expected).
+    next_start_s: PerWheel<f64>,
+    block: BlockTimer,
+}
+
+impl CornerFeed {
+    /// A feed with these settings.
+    pub fn new(params: FeedParams) -> Result<Self, Error> {
+        params.check()?;
+        Ok(CornerFeed {
+            params,
+            clock: TickClock::new(0.5),
+            next_start_s: PerWheel::splat(f64::NAN),
+            block: BlockTimer::default(),
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &FeedParams {
+        &self.params
+    }
+
+    /// The clock's last accepted time (for snapshots).
+    pub fn last_time_s(&self) -> f64 {
+        self.clock.last_s()
+    }
+
+    /// Resumes after a restore: the next tick is judged against `last_s`, and the filters
+    /// restart.
+    pub fn resume_at(&mut self, last_s: f64) {
+        self.clock.resume_at(last_s);
+        self.next_start_s = PerWheel::splat(f64::NAN);
+        self.block.forget();
+    }
+
+    /// Starts afresh (after a reset).
+    pub fn reset(&mut self) {
+        self.clock.reset();
+        self.next_start_s = PerWheel::splat(f64::NAN);
+        self.block.forget();
+    }
+
+    /// Feeds one tick: calls `each` with every corner's data, and returns whether a block
+    /// of valid driving closed with this tick; an error names why the tick was unusable.
+    pub fn feed<F: FnMut(CornerData<'_>)>(
+        &mut self,
+        sample: &VehicleSample<'_>,
+        mut each: F,
+    ) -> Result<bool, Unavailable> {
+        if let Err(reason) = self.clock.advance(sample.time_s) {
+            if reason == Unavailable::TimeGap {
+                self.block.forget();
+                self.next_start_s = PerWheel::splat(f64::NAN);
+            }
+            return Err(reason);
+        }
+        let mut blocks = [None; 4];
+        for (slot, w) in blocks.iter_mut().zip(Wheel::ALL) {
+            let (Some(u), Some(y)) = (
+                sample.road_input_high_rate[w],
+                sample.chassis_accel_high_rate[w],
+            ) else {
+                let missing = if sample.road_input_high_rate[w].is_none() {
+                    SignalId::HighRateRoadInput
+                } else {
+                    SignalId::HighRateChassisAccel
+                };
+                return Err(Unavailable::MissingSignal(missing));
+            };
+            if !(u.is_well_formed() && y.is_well_formed() && aligned(&u, &y)) {
+                return Err(Unavailable::InvalidSignal(SignalId::HighRateRoadInput));
+            }
+            *slot = Some((u, y));
+        }
+        let speed = self.speed_mps(sample);
+        let valid = speed >= self.params.min_speed_mps;
+        for (slot, w) in blocks.into_iter().zip(Wheel::ALL) {
+            let Some((u, y)) = slot else { continue };
+            let expected = self.next_start_s[w];
+            // NaN (no previous block) restarts too.
+            let continues = libm::fabs(u.start_time_s - expected) <= 1.5 * u.sample_period_s;
+            let restart = !continues;
+            self.next_start_s[w] = u.start_time_s + u.values.len() as f64 * u.sample_period_s;
+            each(CornerData {
+                wheel: w,
+                u: u.values,
+                y: y.values,
+                period_s: u.sample_period_s,
+                restart,
+                valid,
+            });
+        }
+        if !valid {
+            return Err(Unavailable::OutsideConditions);
+        }
+        self.block.tick(sample.time_s);
+        if self.block.full(self.params.block_s) {
+            self.block.restart();
+            return Ok(true);
+        }
+        Ok(false)
+    }
+
+    fn speed_mps(&self, sample: &VehicleSample<'_>) -> f64 {
+        if let Some(v) = sample.vehicle_speed_mps.finite() {
+            return v;
+        }
+        let mut sum = 0.0;
+        for (_, s) in sample.wheel_speed_radps.iter() {
+            match s.finite() {
+                Some(w) => sum += w,
+                None => return f64::NAN,
+            }
+        }
+        0.25 * sum * self.params.rolling_radius_m
+    }
+}
+
+fn aligned(u: &Block<'_>, y: &Block<'_>) -> bool {
+    u.values.len() == y.values.len()
+        && libm::fabs(u.sample_period_s / y.sample_period_s - 1.0) < 1e-9
+        && libm::fabs(u.start_time_s - y.start_time_s) < 0.5 * u.sample_period_s
+}
+
+/// Settings of [`CornerMonitor`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MonitorParams {
+    /// Blocks learned after a reset before testing.
+    pub learn_blocks: u32,
+    /// Relative change still taken as nominal (tyre warm-up moves `kt` by about 3 %).
+    pub tolerance: f64,
+    /// Relative drop of `kt/mus` the tyre test is designed for.
+    pub tyre_shift: f64,
+    /// Relative drop of `ks` (against `Bs`) the spring test is designed for.
+    pub spring_shift: f64,
+    /// Relative drop of `Bs` (against `ks`) the damper test is designed for.
+    pub damper_shift: f64,
+    /// Relative rise of `ms/mus` the load test is designed for.
+    pub load_shift: f64,
+    /// Least standard deviation of a block's indicator (log ratio).
+    pub sd_floor: f64,
+    /// A block indicator farther than this from the learned mean counts at this distance
+    /// (one block cannot decide alone), in design shifts.
+    pub clip_shifts: f64,
+    /// CUSUM threshold of the detector's own decisions.
+    pub cusum_threshold: f64,
+}
+
+impl Default for MonitorParams {
+    fn default() -> Self {
+        MonitorParams {
+            learn_blocks: 30,
+            tolerance: 0.05,
+            tyre_shift: 0.15,
+            spring_shift: 0.2,
+            damper_shift: 0.2,
+            load_shift: 0.1,
+            sd_floor: 0.005,
+            clip_shifts: 3.0,
+            cusum_threshold: 25.0,
+        }
+    }
+}
+
+impl MonitorParams {
+    /// Checks the settings, naming the field in the error.
+    pub fn check(&self) -> Result<(), Error> {
+        Error::check_range("learn_blocks", f64::from(self.learn_blocks), 3.0, 1e6)?;
+        Error::check_range("tolerance", self.tolerance, 0.0, 0.5)?;
+        for (name, s) in [
+            ("tyre_shift", self.tyre_shift),
+            ("spring_shift", self.spring_shift),
+            ("damper_shift", self.damper_shift),
+            ("load_shift", self.load_shift),
+        ] {
+            Error::check_range(name, s, self.tolerance + 1e-6, 0.95)?;
+        }
+        Error::check_positive("sd_floor", self.sd_floor)?;
+        Error::check_range("clip_shifts", self.clip_shifts, 1.0, 100.0)?;
+        Error::check_positive("cusum_threshold", self.cusum_threshold)?;
+        Ok(())
+    }
+}
+
+/// The hypotheses a [`CornerMonitor`] tests, in its order.
+pub const MONITORED: [Hypothesis; 4] = [
+    Hypothesis::Deflation,
+    Hypothesis::Spring,
+    Hypothesis::Damper,
+    Hypothesis::LoadIncrease,
+];
+
+/// Learns a corner's physical ratios after a reset and then tests each block's estimate for
+/// a tyre, spring or damper fault and for added load, each with a one-sided CUSUM.
+///
+/// The indicators are load-invariant where they can be: `ln(kt/mus)` for the tyre (load
+/// does not move it); `ln(ks/Bs)` for spring (down) and damper (up), since added sprung mass
+/// lowers `ks/ms` and `Bs/ms` alike; `ln(ms/mus)` for load.
+///
+/// ```
+/// use itpms_core::model::{Coefficients, QuarterCarParams};
+/// use itpms_core::{CornerMonitor, Hypothesis, MonitorParams};
+/// let mut m = CornerMonitor::new(MonitorParams::default())?;
+/// let nominal = QuarterCarParams::default();
+/// for k in 0..30 {
+///     let kt = 200e3 * (1.0 + 0.002 * ((k % 3) as f64 - 1.0)); // estimation noise
+///     let c = Coefficients::of(&QuarterCarParams { kt_n_per_m: kt, ..nominal })?;
+///     m.add(&c.ratios().unwrap(), k as f64 * 10.0);
+/// }
+/// assert!(m.learned());
+/// let soft = Coefficients::of(&QuarterCarParams { kt_n_per_m: 140e3, ..nominal })?;
+/// let llr = m.add(&soft.ratios().unwrap(), 400.0).unwrap();
+/// assert!(llr[0] > 0.0 && m.alarm(Hypothesis::Deflation)); // -30 % kt: decided at once
+/// assert!(!m.alarm(Hypothesis::LoadIncrease));
+/// # Ok::<(), itpms_core::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CornerMonitor {
+    params: MonitorParams,
+    learning: [Welford; 3],
+    learned: bool,
+    tests: [Cusum; 4],
+    last: [f64; 3],
+}
+
+impl CornerMonitor {
+    /// A monitor that learns first.
+    pub fn new(params: MonitorParams) -> Result<Self, Error> {
+        params.check()?;
+        let c = Cusum::new(params.cusum_threshold)?;
+        Ok(CornerMonitor {
+            params,
+            learning: [Welford::default(); 3],
+            learned: false,
+            tests: [c; 4],
+            last: [f64::NAN; 3],
+        })
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &MonitorParams {
+        &self.params
+    }
+
+    /// Whether learning has ended.
+    pub fn learned(&self) -> bool {
+        self.learned
+    }
+
+    fn indicators(r: &Ratios) -> [f64; 3] {
+        [
+            libm::log(r.kt_over_mus),
+            libm::log(r.ks_over_ms / r.bs_over_ms),
+            libm::log(r.ms_over_mus),
+        ]
+    }
+
+    /// Takes one block's estimate. While learning, `None`; then the block's
+    /// log-likelihood-ratio increments for [`MONITORED`] (already added to the CUSUMs).
+    pub fn add(&mut self, ratios: &Ratios, time_s: f64) -> Option<[f64; 4]> {
+        let x = Self::indicators(ratios);
+        if x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        if !self.learned {
+            for (w, v) in self.learning.iter_mut().zip(x) {
+                w.add(v);
+            }
+            if self
+                .learning
+                .iter()
+                .all(|w| w.n >= u64::from(self.params.learn_blocks))
+            {
+                self.learned = true;
+            }
+            return None;
+        }
+        let p = &self.params;
+        let mut d = [0.0; 3];
+        let mut sd = [0.0; 3];
+        for (((d, sd), x), w) in d.iter_mut().zip(sd.iter_mut()).zip(x).zip(&self.learning) {
+            *d = x - w.mean;
+            *sd = libm::sqrt(w.variance()).max(p.sd_floor);
+        }
+        self.last = d;
+        let [d0, d1, d2] = d;
+        let [sd0, sd1, sd2] = sd;
+        // Signed so that each hypothesis's change is positive; shifts in log units.
+        let cases = [
+            (-d0, libm::log(1.0 / (1.0 - p.tyre_shift)), sd0),
+            (-d1, libm::log(1.0 / (1.0 - p.spring_shift)), sd1),
+            (d1, libm::log(1.0 / (1.0 - p.damper_shift)), sd1),
+            (d2, libm::log(1.0 + p.load_shift), sd2),
+        ];
+        let tol = libm::log(1.0 + p.tolerance);
+        let mut llr = [0.0; 4];
+        for ((l, (x, shift, sd)), test) in llr.iter_mut().zip(cases).zip(self.tests.iter_mut()) {
+            let x = x.min(p.clip_shifts * shift);
+            *l = gaussian_shift_llr(x - tol, shift - tol, sd);
+            test.update(*l, time_s);
+        }
+        Some(llr)
+    }
+
+    /// Whether the test of `hypothesis` has decided.
+    pub fn alarm(&self, hypothesis: Hypothesis) -> bool {
+        MONITORED
+            .iter()
+            .zip(&self.tests)
+            .any(|(h, t)| *h == hypothesis && t.alarm())
+    }
+
+    /// The last block's relative changes since learning: `kt/mus`, `ks/Bs`, `ms/mus`
+    /// (NaN before the first tested block).
+    pub fn changes(&self) -> [f64; 3] {
+        self.last.map(|d| libm::exp(d) - 1.0)
+    }
+
+    /// The state as numbers, for snapshots.
+    pub fn to_parts(&self) -> [f64; 18] {
+        let mut out = [0.0; 18];
+        let mut values = self
+            .learning
+            .iter()
+            .flat_map(|w| w.to_parts())
+            .chain([if self.learned { 1.0 } else { 0.0 }])
+            .chain(
+                self.tests
+                    .iter()
+                    .flat_map(|t| [t.statistic(), t.change_time_s()]),
+            );
+        for o in out.iter_mut() {
+            *o = values.next().unwrap_or(f64::NAN);
+        }
+        out
+    }
+
+    /// Rebuilds from [`CornerMonitor::to_parts`].
+    pub fn restore(&mut self, parts: &[f64; 18]) -> Result<(), Error> {
+        let mut next = *self;
+        let mut it = parts.iter().copied();
+        let mut take = || it.next().unwrap_or(f64::NAN);
+        for w in next.learning.iter_mut() {
+            *w = Welford::from_parts([take(), take(), take()]);
+        }
+        next.learned = take() == 1.0;
+        for t in next.tests.iter_mut() {
+            let (s, c) = (take(), take());
+            t.restore(s, c)?;
+        }
+        next.last = [f64::NAN; 3];
+        *self = next;
+        Ok(())
+    }
+}
