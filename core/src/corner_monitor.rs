@@ -5,9 +5,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::clock::TickClock;
-use crate::decision::{Cusum, gaussian_shift_llr};
+use crate::decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 use crate::error::Error;
-use crate::evidence::{Hypothesis, Unavailable};
+use crate::evidence::{Evidence, Hypothesis, Magnitude, Unavailable};
 use crate::model::Ratios;
 use crate::sample::{Block, VehicleSample};
 use crate::signal::SignalId;
@@ -199,7 +199,9 @@ fn aligned(u: &Block<'_>, y: &Block<'_>) -> bool {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MonitorParams {
-    /// Blocks learned after a reset before testing.
+    /// Blocks ignored after a reset while the estimator converges.
+    pub settle_blocks: u32,
+    /// Blocks learned after those before testing.
     pub learn_blocks: u32,
     /// Relative change still taken as nominal (tyre warm-up moves `kt` by about 3 %).
     pub tolerance: f64,
@@ -218,11 +220,15 @@ pub struct MonitorParams {
     pub clip_shifts: f64,
     /// CUSUM threshold of the detector's own decisions.
     pub cusum_threshold: f64,
+    /// Test the spring, damper and load hypotheses too (an estimator whose `ks/Bs` and
+    /// `ms/mus` are too scattered to test leaves them out).
+    pub test_suspension: bool,
 }
 
 impl Default for MonitorParams {
     fn default() -> Self {
         MonitorParams {
+            settle_blocks: 3,
             learn_blocks: 30,
             tolerance: 0.05,
             tyre_shift: 0.15,
@@ -232,6 +238,7 @@ impl Default for MonitorParams {
             sd_floor: 0.005,
             clip_shifts: 3.0,
             cusum_threshold: 25.0,
+            test_suspension: true,
         }
     }
 }
@@ -239,6 +246,7 @@ impl Default for MonitorParams {
 impl MonitorParams {
     /// Checks the settings, naming the field in the error.
     pub fn check(&self) -> Result<(), Error> {
+        Error::check_range("settle_blocks", f64::from(self.settle_blocks), 0.0, 1e6)?;
         Error::check_range("learn_blocks", f64::from(self.learn_blocks), 3.0, 1e6)?;
         Error::check_range("tolerance", self.tolerance, 0.0, 0.5)?;
         for (name, s) in [
@@ -255,6 +263,9 @@ impl MonitorParams {
         Ok(())
     }
 }
+
+/// Numbers in a [`CornerMonitor`] snapshot ([`CornerMonitor::to_parts`]).
+pub const MONITOR_PARTS: usize = 19;
 
 /// The hypotheses a [`CornerMonitor`] tests, in its order.
 pub const MONITORED: [Hypothesis; 4] = [
@@ -293,6 +304,7 @@ pub struct CornerMonitor {
     params: MonitorParams,
     learning: [Welford; 3],
     learned: bool,
+    settled: u32,
     tests: [Cusum; 4],
     last: [f64; 3],
 }
@@ -306,6 +318,7 @@ impl CornerMonitor {
             params,
             learning: [Welford::default(); 3],
             learned: false,
+            settled: 0,
             tests: [c; 4],
             last: [f64::NAN; 3],
         })
@@ -332,8 +345,18 @@ impl CornerMonitor {
     /// Takes one block's estimate. While learning, `None`; then the block's
     /// log-likelihood-ratio increments for [`MONITORED`] (already added to the CUSUMs).
     pub fn add(&mut self, ratios: &Ratios, time_s: f64) -> Option<[f64; 4]> {
-        let x = Self::indicators(ratios);
+        let mut x = Self::indicators(ratios);
+        if !self.params.test_suspension {
+            // Only the tyre indicator is needed.
+            for v in x.iter_mut().skip(1) {
+                *v = 0.0;
+            }
+        }
         if x.iter().any(|v| !v.is_finite()) {
+            return None;
+        }
+        if self.settled < self.params.settle_blocks {
+            self.settled += 1;
             return None;
         }
         if !self.learned {
@@ -368,7 +391,15 @@ impl CornerMonitor {
         ];
         let tol = libm::log(1.0 + p.tolerance);
         let mut llr = [0.0; 4];
-        for ((l, (x, shift, sd)), test) in llr.iter_mut().zip(cases).zip(self.tests.iter_mut()) {
+        for (i, ((l, (x, shift, sd)), test)) in llr
+            .iter_mut()
+            .zip(cases)
+            .zip(self.tests.iter_mut())
+            .enumerate()
+        {
+            if i > 0 && !p.test_suspension {
+                continue;
+            }
             let x = x.min(p.clip_shifts * shift);
             *l = gaussian_shift_llr(x - tol, shift - tol, sd);
             test.update(*l, time_s);
@@ -390,14 +421,40 @@ impl CornerMonitor {
         self.last.map(|d| libm::exp(d) - 1.0)
     }
 
+    /// Puts a block's increments `llr` (from [`CornerMonitor::add`]) into `evidence` for
+    /// `wheel`, scaled to [`DECISION_LEVEL`], with the changes as magnitudes.
+    pub fn add_evidence(&self, evidence: &mut Evidence, wheel: Wheel, llr: &[f64; 4]) {
+        let p = &self.params;
+        for (h, l) in MONITORED.iter().zip(llr) {
+            evidence.add(wheel, *h, l * DECISION_LEVEL / p.cusum_threshold);
+        }
+        let [kt, _, load] = self.changes();
+        for (h, change) in [
+            (Hypothesis::Deflation, kt),
+            (Hypothesis::LoadIncrease, load),
+        ] {
+            evidence.set_magnitude(
+                wheel,
+                h,
+                Magnitude {
+                    relative_change: change,
+                    sd: p.sd_floor,
+                },
+            );
+        }
+    }
+
     /// The state as numbers, for snapshots.
-    pub fn to_parts(&self) -> [f64; 18] {
-        let mut out = [0.0; 18];
+    pub fn to_parts(&self) -> [f64; MONITOR_PARTS] {
+        let mut out = [0.0; MONITOR_PARTS];
         let mut values = self
             .learning
             .iter()
             .flat_map(|w| w.to_parts())
-            .chain([if self.learned { 1.0 } else { 0.0 }])
+            .chain([
+                if self.learned { 1.0 } else { 0.0 },
+                f64::from(self.settled),
+            ])
             .chain(
                 self.tests
                     .iter()
@@ -410,7 +467,7 @@ impl CornerMonitor {
     }
 
     /// Rebuilds from [`CornerMonitor::to_parts`].
-    pub fn restore(&mut self, parts: &[f64; 18]) -> Result<(), Error> {
+    pub fn restore(&mut self, parts: &[f64; MONITOR_PARTS]) -> Result<(), Error> {
         let mut next = *self;
         let mut it = parts.iter().copied();
         let mut take = || it.next().unwrap_or(f64::NAN);
@@ -418,6 +475,12 @@ impl CornerMonitor {
             *w = Welford::from_parts([take(), take(), take()]);
         }
         next.learned = take() == 1.0;
+        let settled = take();
+        next.settled = if settled.is_finite() && settled >= 0.0 {
+            settled.min(f64::from(u32::MAX)) as u32
+        } else {
+            0
+        };
         for t in next.tests.iter_mut() {
             let (s, c) = (take(), take());
             t.restore(s, c)?;

@@ -44,6 +44,7 @@ mod error;
 mod evidence;
 mod geometry;
 pub mod model;
+mod model_detector;
 mod parameter_kalman;
 mod rls;
 mod sample;
@@ -57,7 +58,7 @@ mod zone;
 pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
 pub use corner_monitor::{
-    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITORED, MonitorParams,
+    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MONITORED, MonitorParams,
 };
 pub use decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 pub use detector::Detector;
@@ -65,6 +66,7 @@ pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};
 pub use error::{Error, ErrorKind};
 pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
 pub use geometry::{DrivenAxle, VehicleGeometry};
+pub use model_detector::{CornerModel, ModelDetector};
 pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
 pub use rls::{ParameterEstimator, Rls};
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};

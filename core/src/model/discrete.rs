@@ -110,6 +110,56 @@ fn eval(poly: &[f64; 5], z: Complex<f64>) -> Complex<f64> {
         .fold(Complex::new(0.0, 0.0), |acc, &c| acc * z + c)
 }
 
+impl DiscreteTransferFunction {
+    /// The continuous-time denominator `[1, a1, a2, a3, a4]` whose poles map to this one's
+    /// under `z = exp(s ts)` (the pole mapping of the zero-order-hold and matched
+    /// discretisations, inverted: `s = ln z / ts`). `None` if a pole is not strictly inside
+    /// the unit circle, or lies on the negative real axis (no continuous-time pole maps
+    /// there), or the roots cannot be found.
+    ///
+    /// ```
+    /// use itpms_core::model::{Discretisation, QuarterCarParams};
+    /// let car = QuarterCarParams::default().check()?;
+    /// let tf = car.discretise(Discretisation::Zoh, 0.02)?;
+    /// let den = tf.continuous_denominator(0.02).unwrap();
+    /// let want = car.transfer_function().den;
+    /// for (a, b) in den.iter().zip(want) {
+    ///     assert!((a / b - 1.0).abs() < 1e-9);
+    /// }
+    /// # Ok::<(), itpms_core::Error>(())
+    /// ```
+    pub fn continuous_denominator(&self, ts_s: f64) -> Option<[f64; 5]> {
+        let s = self.continuous_poles(ts_s)?;
+        let den = poly_from_roots(&s);
+        den.iter().all(|x| x.is_finite()).then_some(den)
+    }
+
+    /// The poles: the roots of the denominator (`None` if they cannot be found).
+    pub fn poles(&self) -> Option<[Complex<f64>; 4]> {
+        crate::model::quarter_car::quartic_roots(&self.den)
+    }
+
+    /// The continuous-time poles `s = ln z / ts` of this denominator's poles `z`, ordered by
+    /// decreasing modulus (wheel hop first); `None` under the conditions of
+    /// [`DiscreteTransferFunction::continuous_denominator`].
+    pub fn continuous_poles(&self, ts_s: f64) -> Option<[Complex<f64>; 4]> {
+        if !(ts_s.is_finite() && ts_s > 0.0) {
+            return None;
+        }
+        let roots = self.poles()?;
+        let mut s = [Complex::new(0.0, 0.0); 4];
+        for (s, z) in s.iter_mut().zip(roots) {
+            let m = cabs(z);
+            if !(m > 0.0 && m < 1.0) || (z.im == 0.0 && z.re < 0.0) {
+                return None;
+            }
+            *s = Complex::new(libm::log(m), libm::atan2(z.im, z.re)) / ts_s;
+        }
+        s.sort_by(|a, b| cabs(*b).total_cmp(&cabs(*a)).then(b.im.total_cmp(&a.im)));
+        Some(s)
+    }
+}
+
 fn check_finite(tf: DiscreteTransferFunction) -> Result<DiscreteTransferFunction, Error> {
     if tf.num.iter().chain(&tf.den).all(|x| x.is_finite()) {
         Ok(tf)

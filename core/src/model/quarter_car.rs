@@ -230,6 +230,30 @@ impl QuarterCar {
     }
 }
 
+/// The four roots of a monic quartic (descending powers): eigenvalues of its companion
+/// matrix (real Schur form), each polished by Newton steps; `None` if the decomposition
+/// fails or a root is not finite.
+pub(crate) fn quartic_roots(poly: &[f64; 5]) -> Option<[Complex<f64>; 4]> {
+    let [_, c1, c2, c3, c4] = *poly;
+    #[rustfmt::skip]
+    let companion = Matrix4::new(
+        -c1, -c2, -c3, -c4,
+        1.0, 0.0, 0.0, 0.0,
+        0.0, 1.0, 0.0, 0.0,
+        0.0, 0.0, 1.0, 0.0,
+    );
+    let schur = Schur::try_new(companion, f64::EPSILON, 10_000)?;
+    let eig = schur.complex_eigenvalues();
+    let mut roots = [Complex::new(0.0, 0.0); 4];
+    for (r, e) in roots.iter_mut().zip(eig.iter()) {
+        *r = polish_root(poly, *e);
+    }
+    roots
+        .iter()
+        .all(|r| r.re.is_finite() && r.im.is_finite())
+        .then_some(roots)
+}
+
 /// |z| without overflow, in `no_std`.
 fn modulus(z: Complex<f64>) -> f64 {
     libm::hypot(z.re, z.im)

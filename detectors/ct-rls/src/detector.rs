@@ -1,14 +1,10 @@
 //! The continuous-time RLS detector: each corner's transfer function from road input to
 //! chassis acceleration, and the physical ratios it implies, against what was learned.
 
-use alloc::vec::Vec;
-
-use itpms_core::model::{COEFFICIENTS, Coefficients, QuarterCarParams};
+use itpms_core::model::{COEFFICIENTS, Coefficients, QuarterCarParams, Ratios};
 use itpms_core::{
-    ContextQuantity, CornerFeed, CornerMonitor, DECISION_LEVEL, Detector, Error, Evidence,
-    FeedParams, MONITORED, Magnitude, MonitorParams, OperatingZone, PerWheel, Rls, SignalId,
-    SignalSet, StateReader, StateWriter, Trapezoid, Unavailable, VehicleContext, VehicleSample,
-    Wheel, WheelSet,
+    CornerData, CornerModel, Error, FeedParams, ModelDetector, MonitorParams, Rls, StateReader,
+    StateWriter,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -18,6 +14,28 @@ use crate::estimator::{CtEstimator, Method};
 /// Samples after a restart before the prefilter has forgotten its start (5 / lambda at
 /// the default 20 rad/s and 500 Hz).
 const SETTLE_SAMPLES: u32 = 125;
+
+/// The continuous-time RLS detector (thesis 5.2.2, 5.3) for cars with a road-input signal
+/// (road-preview sensor or test rig); built by [`CtParams::build`].
+///
+/// Per corner, the road input and the chassis acceleration pass the state-variable filter
+/// at the sensor rate; a regression equation is taken every `update_every` samples while the
+/// car drives above the feed's minimum speed, by recursive instrumental variables (the
+/// measured acceleration is noisy) with forgetting. After each block the estimate's implied
+/// ratios (`kt/mus`, `ks/Bs`, `ms/mus`) go to a corner monitor, which learns them after a
+/// reset and then tests for a tyre (deflation), spring or damper fault and for added load.
+/// The tyre test is load-invariant: added sprung mass does not move `kt/mus`.
+///
+/// ```
+/// use itpms_core::{Detector, VehicleContext, VehicleSample};
+/// use itpms_ct_rls::CtParams;
+/// let mut d = CtParams::default().build()?;
+/// // A car without road input: unavailable, with the reason.
+/// let e = d.update(&VehicleSample { time_s: 1.0, ..Default::default() }, &VehicleContext::default());
+/// assert!(!e.is_available() && e.is_neutral());
+/// # Ok::<(), itpms_core::Error>(())
+/// ```
+pub type CtRls = ModelDetector<CtCorner>;
 
 /// Parameters of [`CtRls`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -74,238 +92,74 @@ impl CtParams {
             &start,
         )?
         .with_method(self.method, &start)?;
-        let corner = Corner {
-            fresh: est,
+        let corner = CtCorner {
             est,
-            monitor: CornerMonitor::new(self.monitor)?,
+            update_every: self.update_every,
             samples: 0,
             settled: 0,
         };
-        let zone = OperatingZone::new()
-            .with_range(
-                ContextQuantity::SpeedMps,
-                Trapezoid::at_least(self.feed.min_speed_mps * 0.8, self.feed.min_speed_mps)?,
-            )
-            .requiring(SignalSet::of(&[
-                SignalId::HighRateChassisAccel,
-                SignalId::HighRateRoadInput,
-            ]));
-        Ok(CtRls {
-            params: self,
-            zone,
-            feed: CornerFeed::new(self.feed)?,
-            corners: PerWheel::splat(corner),
-        })
+        ModelDetector::new("ct-rls", corner, self.feed, self.monitor)
     }
 }
 
+/// One corner of [`CtRls`]: the continuous-time estimator and its update schedule.
 #[derive(Clone, Copy, Debug)]
-struct Corner {
-    /// The estimator as built (for resets).
-    fresh: CtEstimator<Rls<COEFFICIENTS>>,
+pub struct CtCorner {
     est: CtEstimator<Rls<COEFFICIENTS>>,
-    monitor: CornerMonitor,
+    update_every: u32,
     /// High-rate samples since the last regression equation.
     samples: u32,
     /// Samples since the prefilter restarted.
     settled: u32,
 }
 
-/// The continuous-time RLS detector (thesis 5.2.2, 5.3) for cars with a road-input signal
-/// (road-preview sensor or test rig).
-///
-/// Per corner, the road input and the chassis acceleration pass the state-variable filter
-/// at the sensor rate; a regression equation is taken every `update_every` samples while the
-/// car drives above `min_speed_mps`, by recursive instrumental variables (the measured
-/// acceleration is noisy) with forgetting. After each block the estimate's implied ratios
-/// (`kt/mus`, `ks/Bs`, `ms/mus`) go to a [`CornerMonitor`], which learns them after a reset
-/// and then tests for a tyre (deflation), spring or damper fault and for added load. The
-/// tyre test is load-invariant: added sprung mass does not move `kt/mus`.
-///
-/// ```
-/// use itpms_core::{Detector, VehicleContext, VehicleSample};
-/// use itpms_ct_rls::CtRls;
-/// let mut d = CtRls::new()?;
-/// // A car without road input: unavailable, with the reason.
-/// let e = d.update(&VehicleSample { time_s: 1.0, ..Default::default() }, &VehicleContext::default());
-/// assert!(!e.is_available() && e.is_neutral());
-/// # Ok::<(), itpms_core::Error>(())
-/// ```
-#[derive(Clone, Debug)]
-pub struct CtRls {
-    params: CtParams,
-    zone: OperatingZone,
-    feed: CornerFeed,
-    corners: PerWheel<Corner>,
-}
-
-impl CtRls {
-    /// The detector with default parameters.
-    pub fn new() -> Result<Self, Error> {
-        CtParams::default().build()
-    }
-
-    /// The parameters.
-    pub fn params(&self) -> &CtParams {
-        &self.params
-    }
-
-    /// The current estimate of each corner's coefficients.
-    pub fn coefficients(&self) -> PerWheel<Coefficients> {
-        self.corners.map(|c| c.est.coefficients())
-    }
-
-    /// Whether every corner has learned its reference.
-    pub fn learned(&self) -> bool {
-        self.corners.iter().all(|(_, c)| c.monitor.learned())
-    }
-
-    /// Each corner's last relative changes since learning: `kt/mus`, `ks/Bs`, `ms/mus`.
-    pub fn changes(&self) -> PerWheel<[f64; 3]> {
-        self.corners.map(|c| c.monitor.changes())
-    }
-
-    /// The wheels whose tyre test has decided.
-    pub fn alarm(&self) -> WheelSet {
-        self.alarms(itpms_core::Hypothesis::Deflation)
-    }
-
-    /// The wheels whose test of `hypothesis` has decided.
-    pub fn alarms(&self, hypothesis: itpms_core::Hypothesis) -> WheelSet {
-        Wheel::ALL
-            .into_iter()
-            .filter(|&w| self.corners[w].monitor.alarm(hypothesis))
-            .fold(WheelSet::EMPTY, WheelSet::with)
+impl CtCorner {
+    /// The current estimate of the corner's coefficients.
+    pub fn coefficients(&self) -> Coefficients {
+        self.est.coefficients()
     }
 }
 
-impl Detector for CtRls {
-    fn name(&self) -> &str {
-        "ct-rls"
-    }
-
-    fn version(&self) -> u32 {
-        1
-    }
-
-    fn zone(&self) -> &OperatingZone {
-        &self.zone
-    }
-
-    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
-        let every = self.params.update_every;
-        let corners = &mut self.corners;
-        let closed = self.feed.feed(sample, |data| {
-            let c = &mut corners[data.wheel];
-            if data.restart {
-                c.est.restart_filter();
-                c.settled = 0;
-            }
-            for (&u, &y) in data.u.iter().zip(data.y) {
-                c.est.filter(u, y, data.period_s);
-                c.settled = c.settled.saturating_add(1);
-                c.samples += 1;
-                if c.samples >= every {
-                    c.samples = 0;
-                    if data.valid && c.settled >= SETTLE_SAMPLES {
-                        c.est.update();
-                    }
+impl CornerModel for CtCorner {
+    fn feed(&mut self, data: &CornerData<'_>) {
+        if data.restart {
+            self.est.restart_filter();
+            self.settled = 0;
+        }
+        for (&u, &y) in data.u.iter().zip(data.y) {
+            self.est.filter(u, y, data.period_s);
+            self.settled = self.settled.saturating_add(1);
+            self.samples += 1;
+            if self.samples >= self.update_every {
+                self.samples = 0;
+                if data.valid && self.settled >= SETTLE_SAMPLES {
+                    self.est.update();
                 }
             }
-        });
-        let closed = match closed {
-            Ok(closed) => closed,
-            Err(reason) => return Evidence::unavailable(reason),
-        };
-        let learning = !self.learned();
-        if !closed {
-            return if learning {
-                Evidence::unavailable(Unavailable::Learning)
-            } else {
-                Evidence::available(1.0)
-            };
         }
-        let threshold = self.params.monitor.cusum_threshold;
-        let mut e = Evidence::available(1.0);
-        for w in Wheel::ALL {
-            let c = &mut self.corners[w];
-            let Some(ratios) = c.est.coefficients().ratios() else {
-                continue;
-            };
-            let Some(llr) = c.monitor.add(&ratios, sample.time_s) else {
-                continue;
-            };
-            for (h, l) in MONITORED.iter().zip(llr) {
-                e.add(w, *h, l * DECISION_LEVEL / threshold);
-            }
-            let [kt, _, load] = c.monitor.changes();
-            e.set_magnitude(
-                w,
-                itpms_core::Hypothesis::Deflation,
-                Magnitude {
-                    relative_change: kt,
-                    sd: self.params.monitor.sd_floor,
-                },
-            );
-            e.set_magnitude(
-                w,
-                itpms_core::Hypothesis::LoadIncrease,
-                Magnitude {
-                    relative_change: load,
-                    sd: self.params.monitor.sd_floor,
-                },
-            );
-        }
-        if learning {
-            return Evidence::unavailable(Unavailable::Learning);
-        }
-        e
     }
 
-    fn reset(&mut self) {
-        for (_, c) in self.corners.iter_mut() {
-            c.est = c.fresh;
-            c.samples = 0;
-            c.settled = 0;
-            if let Ok(m) = CornerMonitor::new(self.params.monitor) {
-                c.monitor = m;
-            }
-        }
-        self.feed.reset();
+    fn ratios(&self) -> Option<Ratios> {
+        self.est.coefficients().ratios()
     }
 
-    fn snapshot(&self, out: &mut Vec<u8>) {
-        let mut w = StateWriter::new(out);
-        for (_, c) in self.corners.iter() {
-            w.f64s(c.est.estimator().theta().as_slice())
-                .f64s(c.est.estimator().covariance().as_slice())
-                .f64s(&c.monitor.to_parts());
-        }
-        w.f64(self.feed.last_time_s());
+    fn snapshot(&self, out: &mut StateWriter<'_>) {
+        let e = self.est.estimator();
+        out.f64s(e.theta().as_slice())
+            .f64s(e.covariance().as_slice());
     }
 
-    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
-        let mut r = StateReader::new("ct-rls", state);
-        let mut next = self.clone();
-        for (_, c) in next.corners.iter_mut() {
-            let mut theta = [0.0; COEFFICIENTS];
-            let mut cov = [0.0; COEFFICIENTS * COEFFICIENTS];
-            let mut parts = [0.0; 18];
-            r.f64s(&mut theta)?;
-            r.f64s(&mut cov)?;
-            r.f64s(&mut parts)?;
-            c.est
-                .estimator_mut()
-                .set(SVector::from(theta), SMatrix::from_column_slice(&cov))?;
-            c.monitor.restore(&parts)?;
-            c.est.restart_filter();
-            c.settled = 0;
-            c.samples = 0;
-        }
-        let last = r.f64()?;
-        r.finish()?;
-        next.feed.resume_at(last);
-        *self = next;
+    fn restore(&mut self, state: &mut StateReader<'_>) -> Result<(), Error> {
+        let mut theta = [0.0; COEFFICIENTS];
+        let mut cov = [0.0; COEFFICIENTS * COEFFICIENTS];
+        state.f64s(&mut theta)?;
+        state.f64s(&mut cov)?;
+        self.est
+            .estimator_mut()
+            .set(SVector::from(theta), SMatrix::from_column_slice(&cov))?;
+        self.est.restart_filter();
+        self.settled = 0;
+        self.samples = 0;
         Ok(())
     }
 }

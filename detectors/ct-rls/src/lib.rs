@@ -13,5 +13,5 @@ extern crate alloc;
 mod detector;
 mod estimator;
 
-pub use detector::{CtParams, CtRls};
+pub use detector::{CtCorner, CtParams, CtRls};
 pub use estimator::{CtEstimator, Method};

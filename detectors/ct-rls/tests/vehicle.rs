@@ -6,12 +6,12 @@
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
 
 use itpms_core::{Hypothesis, Wheel, WheelSet};
-use itpms_ct_rls::CtRls;
+use itpms_ct_rls::CtParams;
 use itpms_sim::harness::{fault_free_hours, par_map, run_detector, score};
 use itpms_sim::{Cycle, Fault, FaultKind, SimConfig, Simulator};
 
 /// When the tyre starts losing air, and over how long, s.
-const FAULT_AT_S: f64 = 900.0;
+const FAULT_AT_S: f64 = 1800.0;
 const FAULT_RAMP_S: f64 = 60.0;
 /// Detection limit after the loss, s.
 const LIMIT_S: f64 = 600.0;
@@ -78,7 +78,7 @@ fn the_fault_takes_30_percent_of_the_stiffness() {
 fn detects_a_30_percent_tyre_stiffness_loss_within_10_minutes() {
     let runs: Vec<(SimConfig, WheelSet)> = (0..20).map(fault_run).collect();
     let outcomes = par_map(&runs, |(cfg, _)| {
-        let mut d = CtRls::new().unwrap();
+        let mut d = CtParams::default().build().unwrap();
         run_detector(cfg.clone(), &mut d, |d| d.alarm(), 0.0).unwrap()
     });
     let truth: Vec<WheelSet> = runs.iter().map(|r| r.1).collect();
@@ -119,7 +119,7 @@ fn no_false_detection_in_20_fault_free_hours_with_load_changes() {
         Hypothesis::Damper,
     ];
     let outcomes = par_map(&runs, |cfg| {
-        let mut d = CtRls::new().unwrap();
+        let mut d = CtParams::default().build().unwrap();
         let out = run_detector(
             cfg.clone(),
             &mut d,

@@ -18,6 +18,12 @@ pub const PARAMETERS: usize = 2 * ORDER;
 /// The input is scaled by `input_scale` inside (road heights are millimetres, accelerations
 /// tenths of m/s^2), so that the estimator's covariance stays well conditioned.
 ///
+/// Equation-error (ARX) least squares is biased when the measured output is noisy: the
+/// noise enters the regressor through the past outputs. With
+/// [`ArxEstimator::instrumental`] the update uses instrumental variables instead: the past
+/// outputs of an auxiliary model (the latest stable estimate driven by the measured input),
+/// which the noise does not reach.
+///
 /// ```
 /// use itpms_core::model::{Discretisation, QuarterCarParams};
 /// use itpms_core::Rls;
@@ -52,6 +58,10 @@ pub struct ArxEstimator<E> {
     past_y: [f64; ORDER],
     past_u: [f64; ORDER],
     filled: usize,
+    /// Auxiliary model for instrumental variables: its parameters and past outputs.
+    aux: Option<(SVector<f64, PARAMETERS>, [f64; ORDER])>,
+    refresh_updates: u32,
+    since_refresh: u32,
 }
 
 impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
@@ -68,7 +78,19 @@ impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
             past_y: [0.0; ORDER],
             past_u: [0.0; ORDER],
             filled: 0,
+            aux: None,
+            refresh_updates: 0,
+            since_refresh: 0,
         }
+    }
+
+    /// The same estimator with instrumental variables from an auxiliary model that starts at
+    /// the estimator's current parameters and follows the estimate every `refresh_updates`
+    /// updates while it is stable.
+    pub fn instrumental(mut self, refresh_updates: u32) -> Self {
+        self.aux = Some((*self.estimator.theta(), [0.0; ORDER]));
+        self.refresh_updates = refresh_updates.max(1);
+        self
     }
 
     /// Takes the next sample pair; the estimator updates once four past pairs are known.
@@ -87,7 +109,29 @@ impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
                     .map(|y| -y)
                     .chain(self.past_u.iter().map(|u| u * self.input_scale)),
             );
-            err = self.estimator.update(&phi, y);
+            err = match &mut self.aux {
+                None => self.estimator.update(&phi, y),
+                Some((theta, past_x)) => {
+                    let zeta = SVector::<f64, PARAMETERS>::from_iterator(
+                        past_x
+                            .iter()
+                            .map(|x| -x)
+                            .chain(self.past_u.iter().map(|u| u * self.input_scale)),
+                    );
+                    // The auxiliary model's output now, from its own past.
+                    let x = zeta.dot(theta);
+                    past_x.rotate_right(1);
+                    if let Some(p) = past_x.first_mut() {
+                        *p = if x.is_finite() { x } else { 0.0 };
+                    }
+                    self.estimator.update_instrumental(&phi, &zeta, y)
+                }
+            };
+            self.since_refresh += 1;
+            if self.since_refresh >= self.refresh_updates {
+                self.since_refresh = 0;
+                self.refresh_auxiliary();
+            }
         }
         self.past_y.rotate_right(1);
         self.past_u.rotate_right(1);
@@ -97,6 +141,20 @@ impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
         }
         self.filled = (self.filled + 1).min(ORDER);
         err
+    }
+
+    /// Moves the auxiliary model to the estimate if every pole of the estimate is inside
+    /// the unit circle (an unstable auxiliary model would run away).
+    fn refresh_auxiliary(&mut self) {
+        let stable = self
+            .transfer_function()
+            .continuous_denominator(1.0)
+            .is_some();
+        if let Some((theta, _)) = &mut self.aux
+            && stable
+        {
+            *theta = *self.estimator.theta();
+        }
     }
 
     /// The estimated transfer function (coefficients in descending powers of z).

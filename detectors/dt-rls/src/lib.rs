@@ -11,6 +11,8 @@
 
 extern crate alloc;
 
+mod detector;
 mod estimator;
 
+pub use detector::{DtCorner, DtParams, DtRls};
 pub use estimator::{ArxEstimator, ORDER, PARAMETERS};
