@@ -287,14 +287,15 @@ pub const MONITORED: [Hypothesis; 4] = [
 /// use itpms_core::{CornerMonitor, Hypothesis, MonitorParams};
 /// let mut m = CornerMonitor::new(MonitorParams::default())?;
 /// let nominal = QuarterCarParams::default();
-/// for k in 0..30 {
+/// // Three blocks to settle, thirty to learn.
+/// for k in 0..33 {
 ///     let kt = 200e3 * (1.0 + 0.002 * ((k % 3) as f64 - 1.0)); // estimation noise
 ///     let c = Coefficients::of(&QuarterCarParams { kt_n_per_m: kt, ..nominal })?;
 ///     m.add(&c.ratios().unwrap(), k as f64 * 10.0);
 /// }
 /// assert!(m.learned());
 /// let soft = Coefficients::of(&QuarterCarParams { kt_n_per_m: 140e3, ..nominal })?;
-/// let llr = m.add(&soft.ratios().unwrap(), 400.0).unwrap();
+/// let llr = m.add(&soft.ratios().unwrap(), 340.0).unwrap();
 /// assert!(llr[0] > 0.0 && m.alarm(Hypothesis::Deflation)); // -30 % kt: decided at once
 /// assert!(!m.alarm(Hypothesis::LoadIncrease));
 /// # Ok::<(), itpms_core::Error>(())
