@@ -17,6 +17,10 @@ pub struct CautiousParams {
     /// Variance a reset parameter gets back (its row and column of the covariance), in the
     /// estimator's units: it re-learns, the others keep what they know.
     pub reset_variance: f64,
+    /// Reset the whole estimate to the safe set (and the covariance to
+    /// `reset_variance I`) when any parameter leaves its region, counting those that left
+    /// (the thesis's description); otherwise only the parameters that left are reset.
+    pub reset_whole: bool,
 }
 
 impl Default for CautiousParams {
@@ -25,6 +29,7 @@ impl Default for CautiousParams {
             region: [0.15; COEFFICIENTS],
             pull: 0.0,
             reset_variance: 1.0,
+            reset_whole: false,
         }
     }
 }
@@ -153,6 +158,10 @@ impl<E: ParameterEstimator<COEFFICIENTS>> Cautious<E> {
                 reset = true;
             }
         }
+        if reset && self.params.reset_whole {
+            theta = self.safe;
+            p = SMatrix::identity() * self.params.reset_variance;
+        }
         if (reset || self.params.pull > 0.0) && self.estimator.set(theta, p).is_err() {
             self.estimator.reset_covariance();
         }
@@ -176,6 +185,11 @@ impl<E: ParameterEstimator<COEFFICIENTS>> Cautious<E> {
     /// The wrapped estimator, to set or reset.
     pub fn estimator_mut(&mut self) -> &mut E {
         &mut self.estimator
+    }
+
+    /// The settings.
+    pub fn params(&self) -> &CautiousParams {
+        &self.params
     }
 
     /// The safe set.

@@ -13,8 +13,10 @@ extern crate alloc;
 
 mod bank;
 mod cautious;
+mod detector;
 mod signature;
 
 pub use bank::KalmanBank;
 pub use cautious::{Cautious, CautiousParams, pull_toward};
+pub use detector::{ClsDetector, ClsParams};
 pub use signature::{FaultClass, classify, signature};
