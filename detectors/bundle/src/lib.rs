@@ -10,6 +10,8 @@
 //!   left out). Unknown or repeated tags, unknown keys and bad values are errors naming the
 //!   detector and the field.
 //! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
+//!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
+//!   road-input signal.
 //!
 //! With the `typetag` feature, [`DetectorConfig`] also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
@@ -38,7 +40,10 @@
 //! # Ok::<(), itpms_detectors::ConfigError>(())
 //! ```
 
+use itpms_cls::ClsParams;
 use itpms_core::Detector;
+use itpms_ct_rls::CtParams;
+use itpms_dt_rls::DtParams;
 use itpms_load_sensitivity::LoadParams;
 use itpms_supervisor::{Supervisor, SupervisorParams};
 use itpms_wheel_spectrum::SpectrumParams;
@@ -145,6 +150,27 @@ impl DetectorParams for SpectrumParams {
     }
 }
 
+impl DetectorParams for CtParams {
+    const TAG: &'static str = "ct-rls";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
+impl DetectorParams for DtParams {
+    const TAG: &'static str = "dt-rls";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
+impl DetectorParams for ClsParams {
+    const TAG: &'static str = "cls";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
 /// How a registry builds one detector from its parameters (a JSON value with the tag
 /// removed); errors are `(path, message)` for fields, or the detector's own check.
 type BuildFn = fn(serde_json::Value) -> Result<Box<dyn Detector>, BuildError>;
@@ -190,6 +216,9 @@ impl Registry {
         let _ = r.register::<BetaParams>();
         let _ = r.register::<LoadParams>();
         let _ = r.register::<SpectrumParams>();
+        let _ = r.register::<CtParams>();
+        let _ = r.register::<DtParams>();
+        let _ = r.register::<ClsParams>();
         r
     }
 
@@ -336,3 +365,9 @@ typetag_impl!(BetaParams, "beta-comparator");
 typetag_impl!(LoadParams, "load-sensitivity");
 #[cfg(feature = "typetag")]
 typetag_impl!(SpectrumParams, "wheel-spectrum");
+#[cfg(feature = "typetag")]
+typetag_impl!(CtParams, "ct-rls");
+#[cfg(feature = "typetag")]
+typetag_impl!(DtParams, "dt-rls");
+#[cfg(feature = "typetag")]
+typetag_impl!(ClsParams, "cls");

@@ -126,3 +126,34 @@ fn typetag_tags_match_the_registry() {
         serde_json::from_str::<Vec<Box<dyn DetectorConfig>>>(r#"[{"type": "nope"}]"#).unwrap_err();
     assert!(e.to_string().contains("nope"), "{e}");
 }
+
+/// The model-based detectors build from a file with nested settings, and a bad one names
+/// the field.
+#[test]
+fn model_based_detectors_configure_from_a_file() {
+    let s = Config::from_toml(
+        r#"
+        [[detector]]
+        type = "ct-rls"
+        lambda = 25.0
+        method = { instrumental_variable = { refresh_updates = 50 } }
+        [detector.monitor]
+        learn_blocks = 20
+        [[detector]]
+        type = "dt-rls"
+        decimation = 10
+        [[detector]]
+        type = "cls"
+        [detector.cautious]
+        region = [0.2, 0.2, 0.2, 0.2, 0.2, 0.2]
+        "#,
+    )
+    .unwrap()
+    .build(&Registry::builtin())
+    .unwrap();
+    assert_eq!(s.detector_names(), ["ct-rls", "dt-rls", "cls"]);
+    let e = build_err("[[detector]]\ntype = \"ct-rls\"\nlambda = -1.0\n");
+    assert!(e.contains("ct-rls") && e.contains("lambda"), "{e}");
+    let e = build_err("[[detector]]\ntype = \"cls\"\n[detector.feed]\nblock_sz = 3\n");
+    assert!(e.contains("cls") && e.contains("block_sz"), "{e}");
+}

@@ -7,6 +7,9 @@ use nalgebra::SVector;
 use crate::cautious::{Cautious, CautiousParams};
 use crate::signature::{FaultClass, signature};
 
+/// Numbers in a [`KalmanBank`] snapshot.
+pub const BANK_PARTS: usize = 4 * (COEFFICIENTS + COEFFICIENTS * COEFFICIENTS) + 4;
+
 /// Cautious parameter Kalman filters, one for "no fault" (no drift) and one per fault class
 /// that lets only the parameters its fault moves drift (random-walk variance
 /// `drift * signature^2` per update, scaled by the squared safe value), and the power of
@@ -104,6 +107,52 @@ impl KalmanBank {
             .get(Self::slot(class))
             .copied()
             .unwrap_or(f64::NAN)
+    }
+
+    /// The state (each filter's estimate and covariance, the error powers), for snapshots.
+    pub fn to_parts(&self) -> [f64; BANK_PARTS] {
+        let mut out = [0.0; BANK_PARTS];
+        let values = self
+            .filters
+            .iter()
+            .flat_map(|f| {
+                let e = f.estimator();
+                e.theta()
+                    .iter()
+                    .chain(e.covariance().iter())
+                    .copied()
+                    .collect::<alloc::vec::Vec<f64>>()
+            })
+            .chain(self.error_power);
+        for (o, v) in out.iter_mut().zip(values) {
+            *o = v;
+        }
+        out
+    }
+
+    /// Restores what [`KalmanBank::to_parts`] wrote into a bank built with the same settings.
+    pub fn restore_parts(&mut self, parts: &[f64; BANK_PARTS]) -> Result<(), Error> {
+        let mut next = *self;
+        let mut it = parts.iter().copied();
+        for f in next.filters.iter_mut() {
+            let theta = SVector::<f64, COEFFICIENTS>::from_iterator(it.by_ref().take(COEFFICIENTS));
+            let p = nalgebra::SMatrix::<f64, COEFFICIENTS, COEFFICIENTS>::from_iterator(
+                it.by_ref().take(COEFFICIENTS * COEFFICIENTS),
+            );
+            f.estimator_mut().set(theta, p)?;
+        }
+        for (e, v) in next.error_power.iter_mut().zip(it) {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(Error::InvalidParameter {
+                    name: "bank_error_power",
+                    value: v,
+                    reason: "must be a finite power",
+                });
+            }
+            *e = v;
+        }
+        *self = next;
+        Ok(())
     }
 
     /// The verdict (`None`: no fault) and the ratio of the no-fault filter's error power to

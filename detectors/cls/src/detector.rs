@@ -15,7 +15,7 @@ use itpms_core::{
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use crate::bank::KalmanBank;
+use crate::bank::{BANK_PARTS, KalmanBank};
 use crate::cautious::{Cautious, CautiousParams};
 use crate::signature::{FaultClass, classify};
 
@@ -472,7 +472,7 @@ impl Detector for ClsDetector {
                 .f64s(&c.estimator_region())
                 .u64(u64::from(c.blocks))
                 .bool(c.learned);
-            for l in &c.learning {
+            for l in c.learning.iter().chain([&c.errors]) {
                 w.f64s(&l.to_parts());
             }
             for (n, b) in c.counts.iter().zip(&c.block_counts) {
@@ -481,6 +481,8 @@ impl Detector for ClsDetector {
             for t in &c.tests {
                 w.f64(t.statistic()).f64(t.change_time_s());
             }
+            w.bool(c.bank.is_some())
+                .f64s(&c.bank.map_or([0.0; BANK_PARTS], |b| b.to_parts()));
         }
         w.bool(self.door_opened).f64(self.feed.last_time_s());
     }
@@ -510,11 +512,16 @@ impl Detector for ClsDetector {
             c.estimator = cls;
             c.blocks = u32::try_from(blocks).unwrap_or(u32::MAX);
             c.learned = learned;
-            for l in c.learning.iter_mut() {
+            for l in c.learning.iter_mut().chain([&mut c.errors]) {
                 let mut parts = [0.0; 3];
                 r.f64s(&mut parts)?;
                 *l = Welford::from_parts(parts);
             }
+            c.bank = if learned {
+                make_bank(&self.params, SVector::from(safe), &c.errors)
+            } else {
+                None
+            };
             for n in c.counts.iter_mut() {
                 *n = u32::try_from(r.u64()?).unwrap_or(u32::MAX);
                 // The cautious estimator's counts restart from zero.
@@ -524,6 +531,12 @@ impl Detector for ClsDetector {
             for t in c.tests.iter_mut() {
                 let (s, ch) = (r.f64()?, r.f64()?);
                 t.restore(s, ch)?;
+            }
+            let has_bank = r.bool()?;
+            let mut bank_parts = [0.0; BANK_PARTS];
+            r.f64s(&mut bank_parts)?;
+            if has_bank && let Some(b) = &mut c.bank {
+                b.restore_parts(&bank_parts)?;
             }
             c.regressor.reset();
             c.instruments.reset();
@@ -537,6 +550,31 @@ impl Detector for ClsDetector {
         *self = next;
         Ok(())
     }
+}
+
+/// The bank of tuned filters around the safe set `safe`, its measurement noise from the
+/// learning's prediction errors; only gross departures are reset in it.
+fn make_bank(
+    p: &ClsParams,
+    safe: SVector<f64, COEFFICIENTS>,
+    errors: &Welford,
+) -> Option<KalmanBank> {
+    let wide = CautiousParams {
+        region: [0.9; COEFFICIENTS],
+        reset_whole: false,
+        ..p.cautious
+    };
+    let rv = errors.variance().max(1e-12);
+    KalmanBank::new(
+        &p.start,
+        safe,
+        p.bank_drift,
+        rv,
+        p.bank_memory,
+        p.bank_margin,
+        wide,
+    )
+    .ok()
 }
 
 impl ClsCorner {

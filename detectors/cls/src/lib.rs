@@ -16,7 +16,7 @@ mod cautious;
 mod detector;
 mod signature;
 
-pub use bank::KalmanBank;
+pub use bank::{BANK_PARTS, KalmanBank};
 pub use cautious::{Cautious, CautiousParams, pull_toward};
 pub use detector::{ClsDetector, ClsParams};
 pub use signature::{FaultClass, classify, signature};

@@ -18,7 +18,7 @@
 #![allow(clippy::indexing_slicing)]
 
 use itpms_core::{
-    Detector, PerWheel, Signal, SignalId, Unavailable, VehicleContext, VehicleSample,
+    Block, Detector, PerWheel, Signal, SignalId, Unavailable, VehicleContext, VehicleSample,
 };
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestRunner};
@@ -161,6 +161,64 @@ pub fn random_input_is_safe(make: impl Fn() -> Box<dyn Detector>, cases: u32) {
                 yaw_rate_radps: *yaw,
                 accel_long_mps2: *ax,
                 accel_lat_mps2: *ay,
+                ..VehicleSample::default()
+            };
+            let e = d.update(&sample, &ctx);
+            prop_assert!(e.llr.iter().all(|(_, h)| h.0.iter().all(|x| x.is_finite())));
+            prop_assert!((0.0..=1.0).contains(&e.quality));
+            if !e.is_available() {
+                prop_assert!(e.is_neutral());
+            }
+        }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{}: {e}", make().name());
+    }
+}
+
+/// Runs `cases` random sequences of ticks carrying high-rate road-input and
+/// chassis-acceleration blocks (random lengths, periods, start times and values, NaN and
+/// infinities included) through fresh detectors from `make`: no panic, finite evidence,
+/// neutral when unavailable.
+pub fn block_inputs_are_safe(make: impl Fn() -> Box<dyn Detector>, cases: u32) {
+    let mut runner = TestRunner::new(Config::with_cases(cases));
+    let value = prop_oneof![
+        8 => -0.05..0.05f64,
+        1 => any::<f64>(),
+    ];
+    let tick = (
+        0.0..0.03f64,
+        prop_oneof![Just(0.002), Just(0.0), Just(-0.002), any::<f64>()],
+        prop::collection::vec(value.clone(), 0..12),
+        prop::collection::vec(value, 0..12),
+        -0.01..0.01f64,
+        prop_oneof![Just(25.0), -10.0..60.0f64, any::<f64>()],
+        any::<bool>(),
+    );
+    let result = runner.run(&prop::collection::vec(tick, 1..120), |ticks| {
+        let ctx = VehicleContext::default();
+        let mut d = make();
+        let mut t = 0.0;
+        for (dt, period, u, y, skew, speed, door) in &ticks {
+            t += dt;
+            let ub = Block {
+                start_time_s: t,
+                sample_period_s: *period,
+                values: u,
+            };
+            let yb = Block {
+                start_time_s: t + skew,
+                sample_period_s: *period,
+                values: y,
+            };
+            let sample = VehicleSample {
+                time_s: t,
+                wheel_speed_radps: PerWheel::splat(Signal::Valid(speed / 0.31)),
+                vehicle_speed_mps: Signal::Valid(*speed),
+                door_open: Signal::Valid(*door),
+                road_input_high_rate: PerWheel::splat(Some(ub)),
+                chassis_accel_high_rate: PerWheel::splat(Some(yb)),
                 ..VehicleSample::default()
             };
             let e = d.update(&sample, &ctx);
