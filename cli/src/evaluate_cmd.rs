@@ -110,6 +110,7 @@ fn scenarios(suite: Suite, seeds: u64, vehicle: &VehicleParams) -> Result<Vec<Sc
         seed,
         duration_s: length,
         faults,
+        road_class: None,
     };
     let mut out = Vec::new();
     let mut seed = 50_000;

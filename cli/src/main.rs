@@ -8,6 +8,7 @@ use clap::{Parser, Subcommand};
 
 mod drive;
 mod evaluate_cmd;
+mod identify_cmd;
 mod model_cmd;
 mod regulation_cmd;
 mod report;
@@ -34,6 +35,10 @@ enum Command {
     /// Run the scenario matrix (tyre patterns, suspension faults, fault-free hours) and report
     /// detection, isolation and false alarms, fused and per detector.
     Evaluate(evaluate_cmd::EvaluateArgs),
+    /// Identify a corner's transfer function from a recording of road input and chassis
+    /// acceleration (batch least squares and instrumental variables), with the physical
+    /// parameters it implies and the fit.
+    Identify(identify_cmd::IdentifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -66,6 +71,7 @@ fn main() -> ExitCode {
         Command::Simulate(args) => simulate_cmd::run(args),
         Command::Regulation(args) => regulation_cmd::run(args),
         Command::Evaluate(args) => evaluate_cmd::run(args),
+        Command::Identify(args) => identify_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -5,6 +5,7 @@ use std::io::{BufWriter, Write};
 use std::path::PathBuf;
 
 use clap::Args;
+use itpms_core::{RoadClass, VehicleSample, Wheel};
 use itpms_sim::{Cycle, Fault, SimConfig, Simulator, VehicleParams};
 
 /// Arguments of `itpms simulate`.
@@ -43,6 +44,17 @@ pub struct SimulateArgs {
         required_unless_present = "vehicle_template"
     )]
     pub out: Option<PathBuf>,
+    /// One ISO 8608 road class (A-H) for the whole drive instead of the cycle's mix.
+    #[arg(long, value_name = "CLASS")]
+    pub road_class: Option<String>,
+    /// Fit the car with a road-input signal (a road-preview sensor, or a test rig: the
+    /// vehicle file's `sensors.road_preview_noise_m` sets its noise).
+    #[arg(long)]
+    pub road_input: bool,
+    /// Also write the high-rate signals (500 Hz by default) to this CSV: `time_s`,
+    /// `road_input_{w}_m` (with --road-input), `chassis_accel_{w}_mps2`.
+    #[arg(long, value_name = "FILE.csv")]
+    pub high_rate: Option<PathBuf>,
     /// Print the default vehicle file (every parameter) and exit.
     #[arg(long)]
     pub vehicle_template: bool,
@@ -101,13 +113,34 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         .map(|f| f.parse::<Fault>())
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| e.to_string())?;
+    let road_class = match &args.road_class {
+        Some(c) => Some(
+            c.parse::<RoadClass>()
+                .map_err(|e| format!("--road-class {c}: {e}"))?,
+        ),
+        None => None,
+    };
     let out_path = args.out.ok_or("--out is required")?;
+    let mut vehicle = vehicle;
+    vehicle.sensors.road_preview |= args.road_input;
+    let mut high_rate = match &args.high_rate {
+        Some(path) => {
+            let file =
+                File::create(path).map_err(|e| format!("cannot create {}: {e}", path.display()))?;
+            let mut w = BufWriter::new(file);
+            high_rate_header(&mut w, vehicle.sensors.road_preview)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            Some((w, path.clone()))
+        }
+        None => None,
+    };
     let mut sim = Simulator::new(SimConfig {
         vehicle,
         cycle,
         seed: args.seed,
         duration_s,
         faults,
+        road_class,
     })
     .map_err(|e| e.to_string())?;
     let file = File::create(&out_path)
@@ -118,13 +151,66 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     let mut rows = 0u64;
     while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
         itpms_sim::csv::write_row(&mut out, &tick).map_err(io)?;
+        if let Some((w, path)) = &mut high_rate {
+            high_rate_rows(w, &tick.sample)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
         rows += 1;
     }
     out.flush().map_err(io)?;
+    if let Some((mut w, path)) = high_rate {
+        w.flush()
+            .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        eprintln!("wrote the high-rate signals to {}", path.display());
+    }
     eprintln!(
         "wrote {rows} ticks ({duration_s} s of {cycle}, seed {}) to {}",
         args.seed,
         out_path.display()
     );
+    Ok(())
+}
+
+fn high_rate_header(out: &mut impl Write, road_input: bool) -> std::io::Result<()> {
+    let mut cols = vec!["time_s".to_string()];
+    if road_input {
+        cols.extend(Wheel::ALL.iter().map(|w| format!("road_input_{w}_m")));
+    }
+    cols.extend(Wheel::ALL.iter().map(|w| format!("chassis_accel_{w}_mps2")));
+    writeln!(out, "{}", cols.join(","))
+}
+
+/// One row per high-rate sample of the tick's blocks (chassis acceleration, and road input
+/// when the car has it); blocks that do not line up are left out.
+fn high_rate_rows(out: &mut impl Write, s: &VehicleSample<'_>) -> std::io::Result<()> {
+    let chassis = Wheel::ALL.map(|w| s.chassis_accel_high_rate[w]);
+    let road = Wheel::ALL.map(|w| s.road_input_high_rate[w]);
+    let Some(Some(first)) = chassis.first().copied() else {
+        return Ok(());
+    };
+    let n = first.values.len();
+    let lined_up = |b: &Option<itpms_core::Block<'_>>| {
+        b.is_some_and(|b| b.values.len() == n && b.sample_period_s == first.sample_period_s)
+    };
+    if !chassis.iter().all(lined_up) {
+        return Ok(());
+    }
+    let with_road = road.iter().all(lined_up);
+    for k in 0..n {
+        write!(
+            out,
+            "{}",
+            first.start_time_s + k as f64 * first.sample_period_s
+        )?;
+        if with_road {
+            for b in road.iter().flatten() {
+                write!(out, ",{}", b.values.get(k).copied().unwrap_or(f64::NAN))?;
+            }
+        }
+        for b in chassis.iter().flatten() {
+            write!(out, ",{}", b.values.get(k).copied().unwrap_or(f64::NAN))?;
+        }
+        writeln!(out)?;
+    }
     Ok(())
 }

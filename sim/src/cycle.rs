@@ -135,6 +135,8 @@ pub struct Route {
     end_m: f64,
     block: Cycle,
     block_end_m: f64,
+    /// One road class for every segment, if set.
+    class: Option<RoadClass>,
 }
 
 /// Draws one of the weighted options.
@@ -186,8 +188,21 @@ impl Route {
             end_m: 0.0,
             block: cycle,
             block_end_m: 0.0,
+            class: None,
         };
         route.ensure(1000.0);
+        route
+    }
+
+    /// A route of `cycle` on roads of one class throughout (a test track, a rig drive).
+    pub fn with_class(cycle: Cycle, rng: Stream, class: RoadClass) -> Self {
+        let mut route = Route {
+            class: Some(class),
+            ..Route::new(cycle, rng)
+        };
+        for seg in route.segments.iter_mut() {
+            seg.class = class;
+        }
         route
     }
 
@@ -270,6 +285,7 @@ impl Route {
             start_m: self.end_m,
             speed_limit_mps: spec.speed_limit_mps.clamp(lo.max(1.0), hi),
             stop_s: if lo > 0.0 { None } else { spec.stop_s },
+            class: self.class.unwrap_or(spec.class),
             ..spec
         };
         let (length_m, class) = (seg.length_m, seg.class);

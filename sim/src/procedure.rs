@@ -92,6 +92,7 @@ pub fn r141(vehicle: &VehicleParams, seed: u64) -> Vec<RegulationTest> {
         seed,
         duration_s,
         faults,
+        road_class: None,
     };
     for (i, w) in Wheel::ALL.into_iter().enumerate() {
         tests.push(RegulationTest {
@@ -161,6 +162,7 @@ pub fn fmvss138(vehicle: &VehicleParams, seed: u64) -> Vec<RegulationTest> {
                     seed: seed + 100 + i as u64,
                     duration_s: WARM_SOAK_S + DEFLATION_STOP_S + 1500.0,
                     faults: deflation_faults(wheels, fraction),
+                    road_class: None,
                 },
             }
         })

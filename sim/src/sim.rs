@@ -49,6 +49,8 @@ pub struct SimConfig {
     pub duration_s: f64,
     /// Faults and events.
     pub faults: Vec<Fault>,
+    /// One road class for the whole drive instead of the cycle's mix.
+    pub road_class: Option<RoadClass>,
 }
 
 impl SimConfig {
@@ -60,6 +62,7 @@ impl SimConfig {
             seed,
             duration_s,
             faults: Vec::new(),
+            road_class: None,
         }
     }
 
@@ -91,6 +94,9 @@ pub struct Truth {
     pub spring_n_per_m: PerWheel<f64>,
     /// Damper coefficient, N s/m.
     pub damper_ns_per_m: PerWheel<f64>,
+    /// Each corner's quarter car as simulated (sprung and unsprung mass, spring, damper,
+    /// tyre).
+    pub corner: PerWheel<QuarterCarParams>,
     /// Effective rolling radius, m.
     pub rolling_radius_m: PerWheel<f64>,
     /// Torsional resonance, Hz.
@@ -298,7 +304,10 @@ impl Simulator {
                 / v.tyre.stiffness_at_placard_n_per_m;
         let mut sim = Simulator {
             tyres,
-            route: Route::new(cfg.cycle, Stream::new(seed, 1)),
+            route: match cfg.road_class {
+                Some(class) => Route::with_class(cfg.cycle, Stream::new(seed, 1), class),
+                None => Route::new(cfg.cycle, Stream::new(seed, 1)),
+            },
             road: Road::new(Stream::new(seed, 2), Stream::new(seed, 3)),
             driver: Driver::new(Stream::new(seed, 4), cfg.cycle),
             noise: Stream::new(seed, 5),
@@ -347,6 +356,7 @@ impl Simulator {
                 tyre_stiffness_n_per_m: PerWheel::splat(0.0),
                 spring_n_per_m: PerWheel::splat(0.0),
                 damper_ns_per_m: PerWheel::splat(0.0),
+                corner: PerWheel::splat(QuarterCarParams::default()),
                 rolling_radius_m: PerWheel::splat(0.0),
                 torsional_frequency_hz: PerWheel::splat(0.0),
                 wheel_load_n: PerWheel::splat(0.0),
@@ -818,7 +828,8 @@ impl Simulator {
             let (xr, slope) = self.road.height_and_slope(s_w, track_index);
             let p = self.pressure_pa(w);
             let c = &mut self.corners[w];
-            c.model.step(&mut c.x, xr);
+            // The road is continuous: joined linearly from the previous step's height.
+            c.model.step_linear(&mut c.x, c.road, xr);
             c.accel = c.model.chassis_accel(&c.x);
             c.road = xr;
             let mus = c.params.mus_kg;
@@ -1112,6 +1123,7 @@ impl Simulator {
         t.tyre_stiffness_n_per_m = params.map(|p| p.kt_n_per_m);
         t.spring_n_per_m = params.map(|p| p.ks_n_per_m);
         t.damper_ns_per_m = params.map(|p| p.bs_ns_per_m);
+        t.corner = params;
         t.torsional_frequency_hz = torsion;
         t.wheel_load_n = wheel_load;
         t.road_height_m = road;
