@@ -189,7 +189,12 @@ fn regress(
         ),
         None => None,
     };
-    let mut steps: Vec<f64> = rec.t.windows(2).map(|w| w[1] - w[0]).collect();
+    let mut steps: Vec<f64> = rec
+        .t
+        .iter()
+        .zip(rec.t.iter().skip(1))
+        .map(|(a, b)| b - a)
+        .collect();
     steps.sort_by(f64::total_cmp);
     let typical = steps.get(steps.len() / 2).copied().unwrap_or(f64::NAN);
     let mut out = Regression {
@@ -199,24 +204,22 @@ fn regress(
         used: Vec::new(),
     };
     let mut since = f64::NEG_INFINITY;
-    for i in 0..rec.t.len() {
-        let dt = if i == 0 {
-            f64::NAN
-        } else {
-            rec.t[i] - rec.t[i - 1]
-        };
+    let mut previous = f64::NAN;
+    for (i, ((&t, &u), &y)) in rec.t.iter().zip(&rec.u).zip(&rec.y).enumerate() {
+        let dt = t - previous;
+        previous = t;
         if !(dt > 0.0 && dt <= 10.0 * typical) {
             reg.reset();
             if let Some(inst) = &mut inst {
                 inst.reset();
             }
-            since = rec.t[i];
+            since = t;
         }
-        reg.step(rec.u[i], rec.y[i], dt);
+        reg.step(u, y, dt);
         if let Some(inst) = &mut inst {
-            inst.step(rec.u[i], dt);
+            inst.step(u, dt);
         }
-        if rec.t[i] - since >= settle_s {
+        if t - since >= settle_s {
             out.rows.push(reg.regressor().into());
             out.targets.push(reg.target());
             if let Some(inst) = &inst {
@@ -235,30 +238,46 @@ fn regress(
 }
 
 fn as_mat(rows: &[[f64; COEFFICIENTS]]) -> Mat<f64> {
-    Mat::from_fn(rows.len(), COEFFICIENTS, |i, j| rows[i][j])
+    Mat::from_fn(rows.len(), COEFFICIENTS, |i, j| {
+        rows.get(i)
+            .and_then(|r| r.get(j))
+            .copied()
+            .unwrap_or(f64::NAN)
+    })
+}
+
+fn column(values: &[f64]) -> Mat<f64> {
+    Mat::from_fn(values.len(), 1, |i, _| {
+        values.get(i).copied().unwrap_or(f64::NAN)
+    })
 }
 
 fn check(theta: &Mat<f64>) -> Result<[f64; COEFFICIENTS], String> {
-    let v: [f64; COEFFICIENTS] = std::array::from_fn(|j| theta[(j, 0)]);
+    let singular =
+        || "the regression is singular: the input does not excite the corner".to_string();
+    if theta.ncols() != 1 || theta.nrows() != COEFFICIENTS {
+        return Err(singular());
+    }
+    let col = theta.col_as_slice(0);
+    let v: [f64; COEFFICIENTS] = std::array::from_fn(|j| col.get(j).copied().unwrap_or(f64::NAN));
     if v.iter().all(|x| x.is_finite()) {
         Ok(v)
     } else {
-        Err("the regression is singular: the input does not excite the corner".into())
+        Err(singular())
     }
 }
 
 /// Least squares on the tall regression by QR.
 fn least_squares(r: &Regression) -> Result<[f64; COEFFICIENTS], String> {
     let a = as_mat(&r.rows);
-    let b = Mat::from_fn(r.targets.len(), 1, |i, _| r.targets[i]);
-    check(&a.qr().solve_lstsq(&b))
+    check(&a.qr().solve_lstsq(&column(&r.targets)))
 }
 
 /// The instrumental-variable estimate `(Z^T A) theta = Z^T b`.
 fn instrumental(r: &Regression) -> Result<[f64; COEFFICIENTS], String> {
     let a = as_mat(&r.rows);
     let z = as_mat(&r.instruments);
-    let b = Mat::from_fn(r.targets.len(), 1, |i, _| r.targets[i]);
+    let b = column(&r.targets);
     let zta = z.transpose() * &a;
     let ztb = z.transpose() * &b;
     check(&zta.partial_piv_lu().solve(&ztb))
@@ -270,27 +289,26 @@ fn fit(rec: &Recording, coefficients: &Coefficients, used: &[usize]) -> f64 {
     let Some(mut model) = AuxiliaryModel::new(coefficients) else {
         return f64::NAN;
     };
-    let mut sim = vec![f64::NAN; rec.t.len()];
-    for i in 0..rec.t.len() {
-        let dt = if i == 0 {
-            f64::NAN
+    let mut sim = Vec::with_capacity(rec.t.len());
+    let mut previous = f64::NAN;
+    for (&t, &u) in rec.t.iter().zip(&rec.u) {
+        let dt = t - previous;
+        previous = t;
+        sim.push(if dt > 0.0 {
+            model.step(u, dt)
         } else {
-            rec.t[i] - rec.t[i - 1]
-        };
-        sim[i] = if dt > 0.0 {
-            model.step(rec.u[i], dt)
-        } else {
-            model.settle(rec.u[i]);
+            model.settle(u);
             model.output()
-        };
+        });
     }
-    let n = used.len() as f64;
-    let mean = used.iter().map(|&i| rec.y[i]).sum::<f64>() / n;
-    let var = used.iter().map(|&i| (rec.y[i] - mean).powi(2)).sum::<f64>();
-    let err = used
-        .iter()
-        .map(|&i| (rec.y[i] - sim[i]).powi(2))
-        .sum::<f64>();
+    let pairs = || {
+        used.iter()
+            .filter_map(|&i| Some((*rec.y.get(i)?, *sim.get(i)?)))
+    };
+    let n = pairs().count() as f64;
+    let mean = pairs().map(|(y, _)| y).sum::<f64>() / n;
+    let var = pairs().map(|(y, _)| (y - mean).powi(2)).sum::<f64>();
+    let err = pairs().map(|(y, m)| (y - m).powi(2)).sum::<f64>();
     1.0 - err / var
 }
 
