@@ -152,3 +152,170 @@ pub fn fault_free_hours() -> Vec<SimConfig> {
         })
         .collect()
 }
+
+/// The road-input acceptance suite of the model-based detectors: the default car with its
+/// road-preview sensor, a tyre losing 30 % of its vertical stiffness on one corner
+/// ([`TYRE_STIFFNESS_LOSS_AT_S`], over [`TYRE_STIFFNESS_LOSS_RAMP_S`]) on urban, rough, mountain
+/// and winter roads (classes B-D), each corner in turn.
+pub mod road_input {
+    use itpms_core::{Wheel, WheelSet};
+
+    use crate::cycle::Cycle;
+    use crate::faults::{Fault, FaultKind};
+    use crate::sim::SimConfig;
+
+    /// When the tyre starts losing air, s.
+    pub const TYRE_STIFFNESS_LOSS_AT_S: f64 = 1800.0;
+    /// Over how long, s.
+    pub const TYRE_STIFFNESS_LOSS_RAMP_S: f64 = 60.0;
+    /// Detection limit after the loss, s.
+    pub const LIMIT_S: f64 = 600.0;
+
+    /// `cfg` with the road-preview sensor fitted.
+    pub fn with_road_input(mut cfg: SimConfig) -> SimConfig {
+        cfg.vehicle.sensors.road_preview = true;
+        cfg
+    }
+
+    /// The air loss that takes `stiffness_loss` of a tyre's vertical stiffness: with
+    /// `kt = kt_ref (c + (1 - c) p / p_ref)`, `p` must fall by `stiffness_loss / (1 - c)`.
+    pub fn air_loss_for_stiffness_loss(cfg: &SimConfig, stiffness_loss: f64) -> f64 {
+        stiffness_loss / (1.0 - cfg.vehicle.tyre.carcass_fraction)
+    }
+
+    /// Run `i` of the tyre-stiffness suite and the wheel that loses stiffness.
+    pub fn tyre_stiffness_run(i: usize) -> (SimConfig, WheelSet) {
+        let cycles = [Cycle::Urban, Cycle::Rough, Cycle::Mountain, Cycle::Winter];
+        let cycle = cycles
+            .get(i % cycles.len())
+            .copied()
+            .unwrap_or(Cycle::Urban);
+        let wheel = Wheel::ALL.get(i % 4).copied().unwrap_or(Wheel::FL);
+        let cfg = with_road_input(SimConfig::new(
+            cycle,
+            TYRE_STIFFNESS_LOSS_AT_S + TYRE_STIFFNESS_LOSS_RAMP_S + LIMIT_S,
+            700 + i as u64,
+        ));
+        let fraction = air_loss_for_stiffness_loss(&cfg, 0.30);
+        let set = WheelSet::EMPTY.with(wheel);
+        let cfg = cfg.with_fault(Fault {
+            kind: FaultKind::AirLoss {
+                wheels: set,
+                fraction,
+                diffusion: false,
+            },
+            at_s: TYRE_STIFFNESS_LOSS_AT_S,
+            duration_s: TYRE_STIFFNESS_LOSS_RAMP_S,
+        });
+        (cfg, set)
+    }
+
+    /// The first 20 h of [`super::fault_free_hours`] with the road-preview sensor fitted.
+    pub fn fault_free_20_hours() -> Vec<SimConfig> {
+        super::fault_free_hours()
+            .into_iter()
+            .take(10)
+            .map(with_road_input)
+            .collect()
+    }
+
+    /// Runs `make`'s detector over the 20 tyre-stiffness runs, prints the figures under
+    /// `name`, and returns the share detected and isolated within [`LIMIT_S`] and the number
+    /// of alarms before the loss.
+    pub fn tyre_stiffness_suite<D: itpms_core::Detector>(
+        name: &str,
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+    ) -> (f64, usize) {
+        let runs: Vec<(SimConfig, WheelSet)> = (0..20).map(tyre_stiffness_run).collect();
+        let outcomes = super::par_map(&runs, |(cfg, _)| {
+            let mut d = make();
+            super::run_detector(cfg.clone(), &mut d, alarm, 0.0).ok()
+        });
+        let outcomes: Vec<super::Outcome> = outcomes.into_iter().flatten().collect();
+        let truth: Vec<WheelSet> = runs.iter().map(|r| r.1).collect();
+        let (share, delays, early) = super::score(
+            &outcomes,
+            &truth,
+            TYRE_STIFFNESS_LOSS_AT_S,
+            TYRE_STIFFNESS_LOSS_AT_S + TYRE_STIFFNESS_LOSS_RAMP_S,
+            LIMIT_S,
+        );
+        let mut onset: Vec<f64> = outcomes
+            .iter()
+            .filter_map(|o| o.first_alarm.map(|(t, _)| t - TYRE_STIFFNESS_LOSS_AT_S))
+            .collect();
+        onset.sort_by(f64::total_cmp);
+        println!(
+            "{name}, kt -30 % on one corner ({TYRE_STIFFNESS_LOSS_RAMP_S} s loss), class B-D roads (urban, rough, mountain, winter), {} runs: {:.0} % detected and isolated within {LIMIT_S} s of the loss (median {:.0} s after it ended; {:.0} s median, {:.0} s worst after it began), {early} alarms before it",
+            outcomes.len(),
+            share * 100.0,
+            delays.get(delays.len() / 2).copied().unwrap_or(f64::NAN),
+            onset.get(onset.len() / 2).copied().unwrap_or(f64::NAN),
+            onset.last().copied().unwrap_or(f64::NAN),
+        );
+        (share, early)
+    }
+
+    /// Runs `make`'s detector over [`fault_free_20_hours`]; `alarm` reads its fault
+    /// decisions and `describe` what it has to say at the end of each drive. Prints a line
+    /// per drive and the count under `name`, and returns the number of drives with a false
+    /// fault decision.
+    pub fn fault_free_suite<D: itpms_core::Detector>(
+        name: &str,
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+        describe: impl Fn(&D) -> String + Sync,
+    ) -> usize {
+        let runs = fault_free_20_hours();
+        let hours: f64 = runs.iter().map(|c| c.duration_s).sum::<f64>() / 3600.0;
+        let outcomes = super::par_map(&runs, |cfg| {
+            let mut d = make();
+            let out = super::run_detector(cfg.clone(), &mut d, alarm, 0.0).ok();
+            (out, describe(&d))
+        });
+        let mut false_alarms = 0;
+        for (cfg, (o, what)) in runs.iter().zip(&outcomes) {
+            let first = o.as_ref().and_then(|o| o.first_alarm);
+            false_alarms += usize::from(first.is_some() || o.is_none());
+            println!(
+                "  {:?} seed {}: fault alarm {first:?}; {what}",
+                cfg.cycle, cfg.seed
+            );
+        }
+        println!(
+            "{name}: {false_alarms} fault-free drives of {} ({hours:.0} h) with a false fault detection",
+            runs.len()
+        );
+        false_alarms
+    }
+
+    #[cfg(test)]
+    mod tests {
+        #![allow(clippy::unwrap_used)]
+        use super::*;
+        use crate::sim::Simulator;
+
+        /// The air loss really takes 30 % of the stiffness: the ground truth of one run.
+        #[test]
+        fn the_fault_takes_30_percent_of_the_stiffness() {
+            let (cfg, set) = tyre_stiffness_run(0);
+            let w = set.iter().next().unwrap();
+            let other = Wheel::ALL.into_iter().find(|&o| o != w).unwrap();
+            let mut sim = Simulator::new(cfg).unwrap();
+            let (mut before, mut after) = (f64::NAN, f64::NAN);
+            while let Some(tick) = sim.next_tick().unwrap() {
+                let t = tick.sample.time_s;
+                let kt = tick.truth.tyre_stiffness_n_per_m;
+                if t < TYRE_STIFFNESS_LOSS_AT_S {
+                    before = kt[w] / kt[other];
+                } else if t > TYRE_STIFFNESS_LOSS_AT_S + TYRE_STIFFNESS_LOSS_RAMP_S + 1.0 {
+                    after = kt[w] / kt[other];
+                    break;
+                }
+            }
+            let drop = 1.0 - after / before;
+            assert!((drop - 0.30).abs() < 0.01, "{drop}");
+        }
+    }
+}

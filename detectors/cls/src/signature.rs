@@ -69,7 +69,7 @@ pub fn classify(
     if total < min_counts.max(1) {
         return None;
     }
-    let norm = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let norm = |v: &[f64]| libm::sqrt(v.iter().map(|x| x * x).sum::<f64>());
     let c: [f64; COEFFICIENTS] = counts.map(f64::from);
     let cn = norm(&c);
     let mut best: Option<(FaultClass, f64)> = None;

@@ -190,12 +190,13 @@ impl CornerModel for DtCorner {
         let poles = self.arx.transfer_function().poles()?;
         let hop = poles
             .iter()
-            .filter(|z| z.im > 0.0 && z.norm() < 1.0)
+            .filter(|z| z.im > 0.0 && libm::hypot(z.re, z.im) < 1.0)
             .map(|z| {
-                nalgebra::Complex::new(libm::log(z.norm()), libm::atan2(z.im, z.re)) / self.ts_s
+                let m = libm::hypot(z.re, z.im);
+                nalgebra::Complex::new(libm::log(m), libm::atan2(z.im, z.re)) / self.ts_s
             })
             .max_by(|a, b| a.im.total_cmp(&b.im))?;
-        let h2 = hop.norm_sqr();
+        let h2 = hop.re * hop.re + hop.im * hop.im;
         (h2.is_finite() && h2 > 0.0).then_some(Ratios {
             kt_over_mus: h2,
             ks_over_ms: f64::NAN,
