@@ -21,6 +21,48 @@ pub enum ModelCommand {
     /// Prints `num` and `den` (monic), coefficients of z^4..z^0, for `--method zoh` (zero-order
     /// hold), `tustin` (bilinear) or `matched` (matched pole-zero) at sampling period `--ts`.
     Discretise(DiscretiseArgs),
+    /// The steady-state Kalman filter of the quarter car with the road as a fifth state.
+    ///
+    /// The road is first-order filtered white noise, `xr' = -k xr + w` (`--k`, rad/s), `w` of
+    /// intensity `--rw`; the chassis acceleration is measured with noise of intensity `--rv`.
+    /// Prints the error covariance `p` (5x5, states xs, xs', xus, xus', xr), the gain `k`
+    /// (5), the `closed_loop_poles` of `A - K C` (`[re, im]`, rad/s), the Riccati
+    /// `residual` (relative) and the `observability_condition` of the pair.
+    Kalman(KalmanArgs),
+}
+
+/// Arguments of `itpms model kalman`.
+#[derive(Debug, Args)]
+pub struct KalmanArgs {
+    /// Road pole, rad/s.
+    #[arg(
+        long,
+        value_name = "RAD_PER_S",
+        default_value_t = 10.0,
+        allow_negative_numbers = true
+    )]
+    pub k: f64,
+    /// Road white-noise intensity.
+    #[arg(
+        long,
+        value_name = "X",
+        default_value_t = 1.0,
+        allow_negative_numbers = true
+    )]
+    pub rw: f64,
+    /// Measurement-noise intensity.
+    #[arg(
+        long,
+        value_name = "Y",
+        default_value_t = 0.01,
+        allow_negative_numbers = true
+    )]
+    pub rv: f64,
+    #[command(flatten)]
+    pub params: QuarterCarFlags,
+    /// Print one JSON object instead of text.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Discretisation method on the command line.
@@ -122,7 +164,87 @@ pub fn run(cmd: ModelCommand) -> Result<(), String> {
     match cmd {
         ModelCommand::QuarterCar(args) => quarter_car(args),
         ModelCommand::Discretise(args) => discretise(args),
+        ModelCommand::Kalman(args) => kalman(args),
     }
+}
+
+/// The JSON document of `itpms model kalman --json`.
+#[derive(Debug, Serialize)]
+struct KalmanReport {
+    parameters: QuarterCarParams,
+    k: f64,
+    rw: f64,
+    rv: f64,
+    p: Vec<[f64; 5]>,
+    gain: Vec<f64>,
+    closed_loop_poles: Vec<[f64; 2]>,
+    residual: f64,
+    observability_condition: f64,
+}
+
+fn kalman(args: KalmanArgs) -> Result<(), String> {
+    let car = args.params.check()?;
+    let flag = |e: itpms_core::Error| match e {
+        itpms_core::Error::InvalidParameter {
+            name: "road_pole_k",
+            ..
+        } => format!("--k: {e}"),
+        itpms_core::Error::InvalidParameter {
+            name: "kalman_rw", ..
+        } => format!("--rw: {e}"),
+        itpms_core::Error::InvalidParameter {
+            name: "kalman_rv", ..
+        } => format!("--rv: {e}"),
+        other => other.to_string(),
+    };
+    let model = car.road_state_model(args.k).map_err(flag)?;
+    let kf = model.steady_kalman(args.rw, args.rv).map_err(flag)?;
+    let mut poles: Vec<[f64; 2]> = kf.closed_loop_poles.iter().map(|z| [z.re, z.im]).collect();
+    poles.sort_by(|a, b| {
+        b[0].hypot(b[1])
+            .total_cmp(&a[0].hypot(a[1]))
+            .then(b[1].total_cmp(&a[1]))
+    });
+    let report = KalmanReport {
+        parameters: *car.params(),
+        k: args.k,
+        rw: args.rw,
+        rv: args.rv,
+        p: (0..5)
+            .map(|i| std::array::from_fn(|j| kf.p.get((i, j)).copied().unwrap_or(f64::NAN)))
+            .collect(),
+        gain: kf.k.iter().copied().collect(),
+        closed_loop_poles: poles,
+        residual: kf.residual,
+        observability_condition: model.observability_condition(),
+    };
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(|e| e.to_string())?
+        );
+        return Ok(());
+    }
+    println!(
+        "Road-input Kalman filter: road pole k {} rad/s, Rw {}, Rv {} (states xs, xs', xus, xus', xr)",
+        args.k, args.rw, args.rv
+    );
+    println!("  P:");
+    for r in &report.p {
+        println!("    {}", row(r));
+    }
+    println!("  K: {}", row(&report.gain));
+    let poles: Vec<String> = report
+        .closed_loop_poles
+        .iter()
+        .map(|[re, im]| format!("{re:.4} {im:+.4}j"))
+        .collect();
+    println!("  poles of A - K C: {}", poles.join(", "));
+    println!(
+        "  Riccati residual {:.1e} (relative); observability condition {:.3e}",
+        report.residual, report.observability_condition
+    );
+    Ok(())
 }
 
 /// The JSON document of `itpms model discretise --json`.

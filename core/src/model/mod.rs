@@ -3,6 +3,7 @@
 mod discrete;
 mod quarter_car;
 mod regression;
+mod road_state;
 mod tyre;
 
 pub use discrete::{DiscreteTransferFunction, Discretisation};
@@ -12,6 +13,7 @@ pub use regression::{
     AuxiliaryModel, COEFFICIENT_NAMES, COEFFICIENTS, Coefficients, ContinuousRegressor,
     Instruments, Ratios,
 };
+pub use road_state::RoadStateModel;
 pub use tyre::{
     STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams, gauge_pressure_at_temperature,
 };
