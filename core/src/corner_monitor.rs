@@ -375,14 +375,12 @@ impl CornerMonitor {
         }
         let p = &self.params;
         let mut d = [0.0; 3];
-        let mut sd = [0.0; 3];
-        for (((d, sd), x), w) in d.iter_mut().zip(sd.iter_mut()).zip(x).zip(&self.learning) {
+        for ((d, x), w) in d.iter_mut().zip(x).zip(&self.learning) {
             *d = x - w.mean;
-            *sd = libm::sqrt(w.variance()).max(p.sd_floor);
         }
         self.last = d;
         let [d0, d1, d2] = d;
-        let [sd0, sd1, sd2] = sd;
+        let [sd0, sd1, sd2] = self.learned_sd();
         // Signed so that each hypothesis's change is positive; shifts in log units.
         let cases = [
             (-d0, libm::log(1.0 / (1.0 - p.tyre_shift)), sd0),
@@ -430,19 +428,27 @@ impl CornerMonitor {
             evidence.add(wheel, *h, l * DECISION_LEVEL / p.cusum_threshold);
         }
         let [kt, _, load] = self.changes();
-        for (h, change) in [
-            (Hypothesis::Deflation, kt),
-            (Hypothesis::LoadIncrease, load),
+        let [sd_kt, _, sd_load] = self.learned_sd();
+        for (h, change, sd) in [
+            (Hypothesis::Deflation, kt, sd_kt),
+            (Hypothesis::LoadIncrease, load, sd_load),
         ] {
             evidence.set_magnitude(
                 wheel,
                 h,
                 Magnitude {
                     relative_change: change,
-                    sd: p.sd_floor,
+                    sd,
                 },
             );
         }
+    }
+
+    /// The standard deviation of each indicator over the learning blocks, at least
+    /// `sd_floor` (log units: about a relative change).
+    fn learned_sd(&self) -> [f64; 3] {
+        self.learning
+            .map(|w| libm::sqrt(w.variance()).max(self.params.sd_floor))
     }
 
     /// The state as numbers, for snapshots.

@@ -100,11 +100,7 @@ impl<const N: usize> ParameterKalman<N> {
         };
         if theta.iter().all(|t| t.is_finite()) && p.iter().all(|x| x.is_finite()) {
             self.theta = theta;
-            self.p = if phi == zeta {
-                (p + p.transpose()) * 0.5
-            } else {
-                p
-            };
+            self.p = p;
         } else {
             self.reset_covariance();
         }

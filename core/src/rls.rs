@@ -8,7 +8,8 @@ use crate::error::Error;
 /// The measurement update shared by RLS and the parameter Kalman filter: with gain
 /// `K = P zeta / (r + phi^T P zeta)`, the new estimate `theta + K err` and
 /// `P - K (phi^T P)`; `zeta = phi` is least squares, another `zeta` is the instrumental
-/// variable form. `None` when the denominator is not a positive finite number.
+/// variable form (whose `P` is not symmetric; the least-squares one is kept symmetric).
+/// `None` when the denominator is not a positive finite number.
 pub(crate) fn gain_step<const N: usize>(
     theta: &SVector<f64, N>,
     p: &SMatrix<f64, N, N>,
@@ -24,7 +25,13 @@ pub(crate) fn gain_step<const N: usize>(
     }
     let gain = p_zeta / denom;
     let phi_p = p.tr_mul(phi);
-    Some((theta + gain * err, p - gain * phi_p.transpose()))
+    let next = p - gain * phi_p.transpose();
+    let next = if phi == zeta {
+        (next + next.transpose()) * 0.5
+    } else {
+        next
+    };
+    Some((theta + gain * err, next))
 }
 
 /// A recursive estimator of `theta` in `y = phi^T theta + e` ([`Rls`], [`ParameterKalman`]),
@@ -135,10 +142,6 @@ impl<const N: usize> Rls<N> {
         };
         self.theta = theta;
         self.p = p / self.lambda;
-        if phi == zeta {
-            // Least squares: keep P symmetric.
-            self.p = (self.p + self.p.transpose()) * 0.5;
-        }
         if self.p.iter().any(|x| !x.is_finite()) || self.theta.iter().any(|x| !x.is_finite()) {
             self.theta = self.theta.map(|x| if x.is_finite() { x } else { 0.0 });
             self.reset_covariance();

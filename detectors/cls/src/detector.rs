@@ -84,6 +84,14 @@ impl Default for ClsParams {
 }
 
 impl ClsParams {
+    /// The cautious settings while learning: the region wide open, nothing is reset.
+    fn open(&self) -> CautiousParams {
+        CautiousParams {
+            region: [10.0; COEFFICIENTS],
+            ..self.cautious
+        }
+    }
+
     /// Checks the parameters, naming the field in the error, and builds the detector.
     pub fn build(self) -> Result<ClsDetector, Error> {
         self.feed.check()?;
@@ -111,11 +119,7 @@ impl ClsParams {
                 reason: "not a physical corner",
             })?;
         let safe = regressor.scaled(&start);
-        let open = CautiousParams {
-            // While learning the region is wide open: nothing is reset.
-            region: [10.0; COEFFICIENTS],
-            ..self.cautious
-        };
+        let open = self.open();
         let estimator = Cautious::new(
             Rls::new(safe, self.cautious.reset_variance, self.forgetting)?,
             safe,
@@ -313,13 +317,6 @@ impl ClsDetector {
         self.alarms(Hypothesis::Deflation)
     }
 
-    fn open(&self) -> CautiousParams {
-        CautiousParams {
-            region: [10.0; COEFFICIENTS],
-            ..self.params.cautious
-        }
-    }
-
     /// Closes a block on corner `w`: learning, or the count test; adds evidence.
     fn close_block(&mut self, w: Wheel, time_s: f64, e: &mut Evidence) {
         let p = self.params;
@@ -433,7 +430,7 @@ impl Detector for ClsDetector {
         if self.door_opened {
             // Driving again after a door was open: the load may have changed.
             self.door_opened = false;
-            let open = self.open();
+            let open = self.params.open();
             for (_, c) in self.corners.iter_mut() {
                 c.relearn(open);
             }
@@ -475,8 +472,8 @@ impl Detector for ClsDetector {
             for l in c.learning.iter().chain([&c.errors]) {
                 w.f64s(&l.to_parts());
             }
-            for (n, b) in c.counts.iter().zip(&c.block_counts) {
-                w.u64(u64::from(*n)).u64(u64::from(*b));
+            for n in &c.counts {
+                w.u64(u64::from(*n));
             }
             for t in &c.tests {
                 w.f64(t.statistic()).f64(t.change_time_s());
@@ -524,9 +521,8 @@ impl Detector for ClsDetector {
             };
             for n in c.counts.iter_mut() {
                 *n = u32::try_from(r.u64()?).unwrap_or(u32::MAX);
-                // The cautious estimator's counts restart from zero.
-                let _ = r.u64()?;
             }
+            // The cautious estimator's counts restart from zero, and so does the block's.
             c.block_counts = [0; COEFFICIENTS];
             for t in c.tests.iter_mut() {
                 let (s, ch) = (r.f64()?, r.f64()?);

@@ -2,7 +2,7 @@
 //! mapped back to continuous time, and the physical ratios they imply against what was
 //! learned.
 
-use itpms_core::model::{Coefficients, Discretisation, QuarterCarParams, Ratios};
+use itpms_core::model::{Discretisation, QuarterCarParams, Ratios};
 use itpms_core::{
     CornerData, CornerModel, Error, FeedParams, ModelDetector, MonitorParams, Rls, StateReader,
     StateWriter,
@@ -129,26 +129,6 @@ pub struct DtCorner {
     /// input and output keeps their relation and stops aliasing).
     sum_u: f64,
     sum_y: f64,
-}
-
-impl DtCorner {
-    /// The continuous-time coefficients the current model's poles imply (numerator from
-    /// the physical structure `b1 = a3`, `b2 = a4`).
-    pub fn coefficients(&self) -> Option<Coefficients> {
-        let den = self
-            .arx
-            .transfer_function()
-            .continuous_denominator(self.ts_s)?;
-        let [_, a1, a2, a3, a4] = den;
-        Some(Coefficients([a1, a2, a3, a4, a3, a4]))
-    }
-}
-
-impl DtCorner {
-    /// The model's denominator (descending powers of z).
-    pub fn den(&self) -> [f64; 5] {
-        self.arx.transfer_function().den
-    }
 }
 
 impl CornerModel for DtCorner {

@@ -127,10 +127,12 @@ impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
                     self.estimator.update_instrumental(&phi, &zeta, y)
                 }
             };
-            self.since_refresh += 1;
-            if self.since_refresh >= self.refresh_updates {
-                self.since_refresh = 0;
-                self.refresh_auxiliary();
+            if self.aux.is_some() {
+                self.since_refresh += 1;
+                if self.since_refresh >= self.refresh_updates {
+                    self.since_refresh = 0;
+                    self.refresh_auxiliary();
+                }
             }
         }
         self.past_y.rotate_right(1);
@@ -148,8 +150,8 @@ impl<E: ParameterEstimator<PARAMETERS>> ArxEstimator<E> {
     fn refresh_auxiliary(&mut self) {
         let stable = self
             .transfer_function()
-            .continuous_denominator(1.0)
-            .is_some();
+            .poles()
+            .is_some_and(|z| z.iter().all(|z| libm::hypot(z.re, z.im) < 1.0));
         if let Some((theta, _)) = &mut self.aux
             && stable
         {
