@@ -10,7 +10,7 @@ use crate::error::Error;
 use crate::evidence::{Evidence, Hypothesis, Magnitude, Unavailable};
 use crate::model::Ratios;
 use crate::sample::{Block, VehicleSample};
-use crate::signal::SignalId;
+use crate::signal::{SignalId, SignalSet};
 use crate::wheel::{PerWheel, Wheel};
 use crate::wheel_inputs::{BlockTimer, Welford};
 
@@ -48,7 +48,8 @@ impl FeedParams {
 }
 
 /// One corner's share of a tick: aligned samples of road input `u` (m) and chassis
-/// acceleration `y` (m/s^2), `period_s` apart.
+/// acceleration `y` (m/s^2), `period_s` apart (`u` is empty from a
+/// [`CornerFeed::chassis_only`] feed).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CornerData<'a> {
     /// The corner.
@@ -70,6 +71,8 @@ pub struct CornerData<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CornerFeed {
     params: FeedParams,
+    /// Whether the road input is read too (else only the chassis acceleration).
+    road_input: bool,
     clock: TickClock,
     /// End time of the previous block of each corner (start of the next sample expected).
     next_start_s: PerWheel<f64>,
@@ -82,15 +85,34 @@ impl CornerFeed {
         params.check()?;
         Ok(CornerFeed {
             params,
+            road_input: true,
             clock: TickClock::new(0.5),
             next_start_s: PerWheel::splat(f64::NAN),
             block: BlockTimer::default(),
         })
     }
 
+    /// A feed of the chassis acceleration alone (for detectors that estimate the road):
+    /// [`CornerData::u`] is empty.
+    pub fn chassis_only(params: FeedParams) -> Result<Self, Error> {
+        Ok(CornerFeed {
+            road_input: false,
+            ..Self::new(params)?
+        })
+    }
+
     /// The settings.
     pub fn params(&self) -> &FeedParams {
         &self.params
+    }
+
+    /// The signals the feed needs.
+    pub fn required(&self) -> SignalSet {
+        if self.road_input {
+            SignalSet::of(&[SignalId::HighRateChassisAccel, SignalId::HighRateRoadInput])
+        } else {
+            SignalSet::of(&[SignalId::HighRateChassisAccel])
+        }
     }
 
     /// The clock's last accepted time (for snapshots).
@@ -129,20 +151,23 @@ impl CornerFeed {
         }
         let mut blocks = [None; 4];
         for (slot, w) in blocks.iter_mut().zip(Wheel::ALL) {
-            let (Some(u), Some(y)) = (
-                sample.road_input_high_rate[w],
-                sample.chassis_accel_high_rate[w],
-            ) else {
-                let missing = if sample.road_input_high_rate[w].is_none() {
-                    SignalId::HighRateRoadInput
-                } else {
-                    SignalId::HighRateChassisAccel
-                };
-                return Err(Unavailable::MissingSignal(missing));
+            let Some(y) = sample.chassis_accel_high_rate[w] else {
+                return Err(Unavailable::MissingSignal(SignalId::HighRateChassisAccel));
             };
-            if !(u.is_well_formed() && y.is_well_formed() && aligned(&u, &y)) {
-                return Err(Unavailable::InvalidSignal(SignalId::HighRateRoadInput));
+            if !y.is_well_formed() {
+                return Err(Unavailable::InvalidSignal(SignalId::HighRateChassisAccel));
             }
+            let u = if self.road_input {
+                let Some(u) = sample.road_input_high_rate[w] else {
+                    return Err(Unavailable::MissingSignal(SignalId::HighRateRoadInput));
+                };
+                if !(u.is_well_formed() && aligned(&u, &y)) {
+                    return Err(Unavailable::InvalidSignal(SignalId::HighRateRoadInput));
+                }
+                u.values
+            } else {
+                &[]
+            };
             *slot = Some((u, y));
         }
         let speed = self.speed_mps(sample);
@@ -151,14 +176,14 @@ impl CornerFeed {
             let Some((u, y)) = slot else { continue };
             let expected = self.next_start_s[w];
             // NaN (no previous block) restarts too.
-            let continues = libm::fabs(u.start_time_s - expected) <= 1.5 * u.sample_period_s;
+            let continues = libm::fabs(y.start_time_s - expected) <= 1.5 * y.sample_period_s;
             let restart = !continues;
-            self.next_start_s[w] = u.start_time_s + u.values.len() as f64 * u.sample_period_s;
+            self.next_start_s[w] = y.start_time_s + y.values.len() as f64 * y.sample_period_s;
             each(CornerData {
                 wheel: w,
-                u: u.values,
+                u,
                 y: y.values,
-                period_s: u.sample_period_s,
+                period_s: y.sample_period_s,
                 restart,
                 valid,
             });
@@ -186,6 +211,29 @@ impl CornerFeed {
             }
         }
         0.25 * sum * self.params.rolling_radius_m
+    }
+}
+
+/// The evidence of a block-wise detector on a tick that closed no block: unavailable
+/// while `learning`, else available and neutral.
+pub fn between_blocks(learning: bool) -> Evidence {
+    if learning {
+        Evidence::unavailable(Unavailable::Learning)
+    } else {
+        Evidence::available(1.0)
+    }
+}
+
+/// The evidence of a block-wise detector on a tick that closed a block: `evidence` (the
+/// block's increments) once learned and if some corner was `tested`, else unavailable with
+/// the reason.
+pub fn after_block(evidence: Evidence, learning: bool, tested: bool) -> Evidence {
+    if learning {
+        Evidence::unavailable(Unavailable::Learning)
+    } else if !tested {
+        Evidence::unavailable(Unavailable::InsufficientExcitation)
+    } else {
+        evidence
     }
 }
 

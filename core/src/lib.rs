@@ -34,6 +34,7 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
+mod biquad;
 mod clock;
 mod context;
 mod corner_monitor;
@@ -43,12 +44,14 @@ mod diagnosis;
 mod error;
 mod evidence;
 mod geometry;
+mod goertzel;
 pub mod model;
 mod model_detector;
 mod parameter_kalman;
 mod riccati;
 mod rls;
 mod sample;
+mod shift_test;
 mod signal;
 mod state;
 mod svf;
@@ -56,10 +59,12 @@ mod wheel;
 mod wheel_inputs;
 mod zone;
 
+pub use biquad::Biquad;
 pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
 pub use corner_monitor::{
     CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MONITORED, MonitorParams,
+    after_block, between_blocks,
 };
 pub use decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 pub use detector::Detector;
@@ -67,14 +72,16 @@ pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};
 pub use error::{Error, ErrorKind};
 pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
 pub use geometry::{DrivenAxle, VehicleGeometry};
+pub use goertzel::GoertzelBank;
 pub use model_detector::{CornerModel, ModelDetector};
 pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
 pub use riccati::{CareSolution, SteadyKalman, care_residual, solve_care, steady_kalman};
 pub use rls::{ParameterEstimator, Rls};
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};
+pub use shift_test::{Direction, SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};
-pub use svf::StateVariableFilter;
+pub use svf::{StateVariableFilter, expm};
 pub use wheel::{Axle, Pattern, PerWheel, Side, Wheel, WheelSet};
 pub use wheel_inputs::{
     BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long, steady_driving_zone,

@@ -6,14 +6,14 @@ use alloc::vec::Vec;
 
 use crate::context::{ContextQuantity, VehicleContext};
 use crate::corner_monitor::{
-    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MonitorParams,
+    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MonitorParams, after_block,
+    between_blocks,
 };
 use crate::detector::Detector;
 use crate::error::Error;
-use crate::evidence::{Evidence, Hypothesis, Unavailable};
+use crate::evidence::{Evidence, Hypothesis};
 use crate::model::Ratios;
 use crate::sample::VehicleSample;
-use crate::signal::{SignalId, SignalSet};
 use crate::state::{StateReader, StateWriter};
 use crate::wheel::{PerWheel, Wheel, WheelSet};
 use crate::zone::{OperatingZone, Trapezoid};
@@ -53,19 +53,17 @@ impl<M: CornerModel> ModelDetector<M> {
         feed: FeedParams,
         monitor: MonitorParams,
     ) -> Result<Self, Error> {
+        let corner_feed = CornerFeed::new(feed)?;
         let zone = OperatingZone::new()
             .with_range(
                 ContextQuantity::SpeedMps,
                 Trapezoid::at_least(feed.min_speed_mps * 0.8, feed.min_speed_mps)?,
             )
-            .requiring(SignalSet::of(&[
-                SignalId::HighRateChassisAccel,
-                SignalId::HighRateRoadInput,
-            ]));
+            .requiring(corner_feed.required());
         Ok(ModelDetector {
             name,
             zone,
-            feed: CornerFeed::new(feed)?,
+            feed: corner_feed,
             monitor,
             models: PerWheel::from_fn(|_| model.clone()),
             fresh: model,
@@ -131,11 +129,7 @@ impl<M: CornerModel> Detector for ModelDetector<M> {
         };
         let learning = !self.learned();
         if !closed {
-            return if learning {
-                Evidence::unavailable(Unavailable::Learning)
-            } else {
-                Evidence::available(1.0)
-            };
+            return between_blocks(learning);
         }
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
@@ -147,10 +141,7 @@ impl<M: CornerModel> Detector for ModelDetector<M> {
                 m.add_evidence(&mut e, w, &llr);
             }
         }
-        if learning {
-            return Evidence::unavailable(Unavailable::Learning);
-        }
-        e
+        after_block(e, learning, true)
     }
 
     fn reset(&mut self) {

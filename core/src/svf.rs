@@ -17,7 +17,15 @@ use nalgebra::{SMatrix, SVector};
 use crate::error::Error;
 
 /// The matrix exponential by scaling and squaring with a Taylor series (no_std).
-pub(crate) fn expm<const M: usize>(m: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
+///
+/// ```
+/// use nalgebra::Matrix2;
+/// // A harmonic oscillator turned a quarter period.
+/// let quarter = Matrix2::new(0.0, 1.0, -1.0, 0.0) * core::f64::consts::FRAC_PI_2;
+/// let e = itpms_core::expm(&quarter);
+/// assert!((e - Matrix2::new(0.0, 1.0, -1.0, 0.0)).abs().max() < 1e-12);
+/// ```
+pub fn expm<const M: usize>(m: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
     let norm = m.abs().row_sum().max();
     let mut s = 0u32;
     let mut scale = 1.0;

@@ -163,6 +163,7 @@ pub mod road_input {
     use crate::cycle::Cycle;
     use crate::faults::{Fault, FaultKind};
     use crate::sim::SimConfig;
+    use itpms_core::RoadClass;
 
     /// When the tyre starts losing air, s.
     pub const TYRE_STIFFNESS_LOSS_AT_S: f64 = 1800.0;
@@ -219,6 +220,18 @@ pub mod road_input {
             .collect()
     }
 
+    /// Run `i` of the held-speed tyre-stiffness suite and the wheel that loses stiffness:
+    /// the FMVSS 138 drive (held within 50-100 km/h) on a class B, C or D road throughout,
+    /// each corner in turn; chassis accelerometers but no road input.
+    pub fn held_speed_run(i: usize) -> (SimConfig, WheelSet) {
+        let classes = [RoadClass::B, RoadClass::C, RoadClass::D];
+        let (cfg, set) = tyre_stiffness_run(i);
+        let mut held = SimConfig::new(Cycle::Fmvss138, cfg.duration_s, 900 + i as u64);
+        held.road_class = classes.get(i % classes.len()).copied();
+        held.faults = cfg.faults;
+        (held, set)
+    }
+
     /// Runs `make`'s detector over the 20 tyre-stiffness runs, prints the figures under
     /// `name`, and returns the share detected and isolated within [`LIMIT_S`] and the number
     /// of alarms before the loss.
@@ -228,7 +241,52 @@ pub mod road_input {
         alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
     ) -> (f64, usize) {
         let runs: Vec<(SimConfig, WheelSet)> = (0..20).map(tyre_stiffness_run).collect();
-        let outcomes = super::par_map(&runs, |(cfg, _)| {
+        stiffness_suite(
+            &format!("{name}, class B-D roads (urban, rough, mountain, winter)"),
+            &runs,
+            make,
+            alarm,
+        )
+    }
+
+    /// [`tyre_stiffness_suite`] for detectors that need no road input: the same runs without
+    /// the road-preview sensor, then the 20 [`held_speed_run`]s; returns the share detected
+    /// and isolated within [`LIMIT_S`] over all 40 and the number of alarms before the loss.
+    pub fn chassis_tyre_stiffness_suite<D: itpms_core::Detector>(
+        name: &str,
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+    ) -> (f64, usize) {
+        let cycles: Vec<(SimConfig, WheelSet)> = (0..20)
+            .map(|i| {
+                let (mut cfg, set) = tyre_stiffness_run(i);
+                cfg.vehicle.sensors.road_preview = false;
+                (cfg, set)
+            })
+            .collect();
+        let held: Vec<(SimConfig, WheelSet)> = (0..20).map(held_speed_run).collect();
+        let (a, early_a) = stiffness_suite(
+            &format!("{name}, class B-D roads (urban, rough, mountain, winter)"),
+            &cycles,
+            &make,
+            alarm,
+        );
+        let (b, early_b) = stiffness_suite(
+            &format!("{name}, class B, C or D road throughout at 50-100 km/h (FMVSS 138 drive)"),
+            &held,
+            &make,
+            alarm,
+        );
+        (0.5 * (a + b), early_a + early_b)
+    }
+
+    fn stiffness_suite<D: itpms_core::Detector>(
+        name: &str,
+        runs: &[(SimConfig, WheelSet)],
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+    ) -> (f64, usize) {
+        let outcomes = super::par_map(runs, |(cfg, _)| {
             let mut d = make();
             super::run_detector(cfg.clone(), &mut d, alarm, 0.0).ok()
         });
@@ -247,7 +305,7 @@ pub mod road_input {
             .collect();
         onset.sort_by(f64::total_cmp);
         println!(
-            "{name}, kt -30 % on one corner ({TYRE_STIFFNESS_LOSS_RAMP_S} s loss), class B-D roads (urban, rough, mountain, winter), {} runs: {:.0} % detected and isolated within {LIMIT_S} s of the loss (median {:.0} s after it ended; {:.0} s median, {:.0} s worst after it began), {early} alarms before it",
+            "{name}, kt -30 % on one corner ({TYRE_STIFFNESS_LOSS_RAMP_S} s loss), {} runs: {:.0} % detected and isolated within {LIMIT_S} s of the loss (median {:.0} s after it ended; {:.0} s median, {:.0} s worst after it began), {early} alarms before it",
             outcomes.len(),
             share * 100.0,
             delays.get(delays.len() / 2).copied().unwrap_or(f64::NAN),
@@ -267,7 +325,28 @@ pub mod road_input {
         alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
         describe: impl Fn(&D) -> String + Sync,
     ) -> usize {
-        let runs = fault_free_20_hours();
+        free_suite(name, fault_free_20_hours(), make, alarm, describe)
+    }
+
+    /// [`fault_free_suite`] without the road-preview sensor, for detectors that need no
+    /// road input.
+    pub fn chassis_fault_free_suite<D: itpms_core::Detector>(
+        name: &str,
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+        describe: impl Fn(&D) -> String + Sync,
+    ) -> usize {
+        let runs = super::fault_free_hours().into_iter().take(10).collect();
+        free_suite(name, runs, make, alarm, describe)
+    }
+
+    fn free_suite<D: itpms_core::Detector>(
+        name: &str,
+        runs: Vec<SimConfig>,
+        make: impl Fn() -> D + Sync,
+        alarm: impl Fn(&D) -> WheelSet + Sync + Copy,
+        describe: impl Fn(&D) -> String + Sync,
+    ) -> usize {
         let hours: f64 = runs.iter().map(|c| c.duration_s).sum::<f64>() / 3600.0;
         let outcomes = super::par_map(&runs, |cfg| {
             let mut d = make();

@@ -9,8 +9,8 @@ use itpms_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use crate::bank::GoertzelBank;
-use crate::filter::Biquad;
+use itpms_core::Biquad;
+use itpms_core::GoertzelBank;
 
 /// Speed bands with a reference of their own, upper edges in m/s. One band: references per
 /// band learn more slowly, and a band first met after a deflation would learn the deflated

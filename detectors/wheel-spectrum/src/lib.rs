@@ -28,10 +28,8 @@
 
 extern crate alloc;
 
-mod bank;
 mod detector;
-mod filter;
 
-pub use bank::GoertzelBank;
 pub use detector::{SpectrumParams, WheelSpectrum};
-pub use filter::Biquad;
+pub use itpms_core::Biquad;
+pub use itpms_core::GoertzelBank;

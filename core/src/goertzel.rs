@@ -153,6 +153,42 @@ impl GoertzelBank {
         true
     }
 
+    /// The current window's mean power per bin (the blocks' Hann-windowed `|X_k|^2`; white
+    /// noise of variance `s^2` per sample gives `s^2 * 3 N / 8` in every bin, `N` the block
+    /// length) into `out`, and the number of blocks; then starts a new window. A bin that no
+    /// block saw (masked) gets NaN. Nothing is written if `out` has not one slot per bin.
+    pub fn take_mean_power(&mut self, out: &mut [f64]) -> u32 {
+        let blocks = self.blocks;
+        if out.len() == self.power.len() {
+            for ((o, p), c) in out.iter_mut().zip(&self.power).zip(&self.counts) {
+                *o = if *c > 0 { p / f64::from(*c) } else { f64::NAN };
+            }
+        }
+        self.clear_window();
+        blocks
+    }
+
+    /// Drops the current window's accumulated blocks (the block in progress continues).
+    pub fn clear_window(&mut self) {
+        self.blocks = 0;
+        for c in &mut self.counts {
+            *c = 0;
+        }
+        for p in &mut self.power {
+            *p = 0.0;
+        }
+    }
+
+    /// The block length, samples.
+    pub fn block_len(&self) -> u32 {
+        self.block_len
+    }
+
+    /// The frequency of bin `k`, Hz.
+    pub fn bin_hz(&self, k: usize) -> f64 {
+        self.f0_hz + k as f64 * self.df_hz
+    }
+
     /// Drops the block in progress (after a gap or outside conditions).
     pub fn abandon_block(&mut self) {
         for (s1, s2) in self.s1.iter_mut().zip(self.s2.iter_mut()) {
@@ -225,12 +261,7 @@ impl GoertzelBank {
                 _ => None,
             }
         };
-        for c in &mut self.counts {
-            *c = 0;
-        }
-        for p in &mut self.power {
-            *p = 0.0;
-        }
+        self.clear_window();
         result
     }
 }
@@ -264,6 +295,26 @@ mod tests {
             retuned.push(x);
         }
         assert_eq!(fresh.finish_window(), retuned.finish_window());
+    }
+
+    #[test]
+    fn white_noise_has_the_stated_scale() {
+        // A deterministic pseudo-random sequence of unit variance (uniform on +-sqrt 3).
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut bank = GoertzelBank::new(20.0, 1.0, 40, 500.0, 500);
+        for _ in 0..500 * 400 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let u = (state >> 11) as f64 / (1u64 << 53) as f64;
+            bank.push((2.0 * u - 1.0) * 3f64.sqrt());
+        }
+        let mut p = [0.0; 40];
+        assert_eq!(bank.take_mean_power(&mut p), 400);
+        let mean = p.iter().sum::<f64>() / 40.0;
+        let expected = 3.0 * 500.0 / 8.0;
+        assert!((mean / expected - 1.0).abs() < 0.03, "{mean} vs {expected}");
+        assert_eq!(bank.blocks(), 0);
     }
 
     #[test]

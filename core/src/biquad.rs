@@ -1,4 +1,4 @@
-//! Second-order filter sections.
+//! Second-order filter sections (Butterworth high- and low-pass biquads).
 
 use core::f64::consts::PI;
 
