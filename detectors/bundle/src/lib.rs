@@ -11,7 +11,7 @@
 //!   detector and the field.
 //! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
 //!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
-//!   road-input signal.
+//!   road-input signal; `chassis-spectrum` and `uio` for cars with per-corner chassis accelerometers.
 //!
 //! With the `typetag` feature, [`DetectorConfig`] also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
@@ -40,12 +40,14 @@
 //! # Ok::<(), itpms_detectors::ConfigError>(())
 //! ```
 
+use itpms_chassis_spectrum::ChassisSpectrumParams;
 use itpms_cls::ClsParams;
 use itpms_core::Detector;
 use itpms_ct_rls::CtParams;
 use itpms_dt_rls::DtParams;
 use itpms_load_sensitivity::LoadParams;
 use itpms_supervisor::{Supervisor, SupervisorParams};
+use itpms_uio::UioParams;
 use itpms_wheel_spectrum::SpectrumParams;
 use itpms_wheel_speed::{BetaParams, RadiusParams};
 use serde::Deserialize;
@@ -171,6 +173,20 @@ impl DetectorParams for ClsParams {
     }
 }
 
+impl DetectorParams for UioParams {
+    const TAG: &'static str = "uio";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
+impl DetectorParams for ChassisSpectrumParams {
+    const TAG: &'static str = "chassis-spectrum";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
 /// How a registry builds one detector from its parameters (a JSON value with the tag
 /// removed); errors are `(path, message)` for fields, or the detector's own check.
 type BuildFn = fn(serde_json::Value) -> Result<Box<dyn Detector>, BuildError>;
@@ -219,6 +235,8 @@ impl Registry {
         let _ = r.register::<CtParams>();
         let _ = r.register::<DtParams>();
         let _ = r.register::<ClsParams>();
+        let _ = r.register::<ChassisSpectrumParams>();
+        let _ = r.register::<UioParams>();
         r
     }
 
@@ -371,3 +389,7 @@ typetag_impl!(CtParams, "ct-rls");
 typetag_impl!(DtParams, "dt-rls");
 #[cfg(feature = "typetag")]
 typetag_impl!(ClsParams, "cls");
+#[cfg(feature = "typetag")]
+typetag_impl!(ChassisSpectrumParams, "chassis-spectrum");
+#[cfg(feature = "typetag")]
+typetag_impl!(UioParams, "uio");

@@ -146,12 +146,27 @@ fn model_based_detectors_configure_from_a_file() {
         type = "cls"
         [detector.cautious]
         region = [0.2, 0.2, 0.2, 0.2, 0.2, 0.2]
+        [[detector]]
+        type = "chassis-spectrum"
+        shift = 0.08
+        [detector.feed]
+        block_s = 20.0
+        [[detector]]
+        type = "uio"
+        portrait = [0.02, 0.06]
+        [detector.observer]
+        drift_pole_radps = 0.3
         "#,
     )
     .unwrap()
     .build(&Registry::builtin())
     .unwrap();
-    assert_eq!(s.detector_names(), ["ct-rls", "dt-rls", "cls"]);
+    assert_eq!(
+        s.detector_names(),
+        ["ct-rls", "dt-rls", "cls", "chassis-spectrum", "uio"]
+    );
+    let e = build_err("[[detector]]\ntype = \"chassis-spectrum\"\nshift = 0.01\n");
+    assert!(e.contains("chassis-spectrum") && e.contains("shift"), "{e}");
     let e = build_err("[[detector]]\ntype = \"ct-rls\"\nlambda = -1.0\n");
     assert!(e.contains("ct-rls") && e.contains("lambda"), "{e}");
     let e = build_err("[[detector]]\ntype = \"cls\"\n[detector.feed]\nblock_sz = 3\n");
