@@ -67,6 +67,58 @@ impl Biquad {
     }
 }
 
+/// A fourth-order band pass: two Butterworth high-pass sections at the lower edge, two
+/// low-pass sections at the upper (each pair is -6 dB at its edge; a band of about an
+/// octave peaks near 0.7).
+///
+/// ```
+/// use itpms_core::{BandPass, Biquad};
+/// let bp = BandPass::new([7.0, 15.0], 500.0);
+/// let hp = Biquad::high_pass(7.0, 500.0);
+/// let lp = Biquad::low_pass(15.0, 500.0);
+/// let f = 10.0;
+/// let product = (hp.gain(f, 500.0) * lp.gain(f, 500.0)).powi(2);
+/// assert!((bp.gain(f) - product).abs() < 1e-12);
+/// assert!(bp.gain(f) > 0.6 && bp.gain(1.0) < 1e-3 && bp.gain(100.0) < 1e-3);
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BandPass {
+    sections: [Biquad; 4],
+    fs: f64,
+}
+
+impl BandPass {
+    /// The band `[low, high]` Hz at sampling rate `fs`.
+    pub fn new([low, high]: [f64; 2], fs: f64) -> Self {
+        BandPass {
+            sections: [
+                Biquad::high_pass(low, fs),
+                Biquad::high_pass(low, fs),
+                Biquad::low_pass(high, fs),
+                Biquad::low_pass(high, fs),
+            ],
+            fs,
+        }
+    }
+
+    /// Filters one sample.
+    pub fn step(&mut self, x: f64) -> f64 {
+        self.sections.iter_mut().fold(x, |x, f| f.step(x))
+    }
+
+    /// Clears the filter state.
+    pub fn clear(&mut self) {
+        for f in &mut self.sections {
+            f.clear();
+        }
+    }
+
+    /// Gain at frequency `f` Hz.
+    pub fn gain(&self, f: f64) -> f64 {
+        self.sections.iter().map(|s| s.gain(f, self.fs)).product()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -45,6 +45,7 @@ mod error;
 mod evidence;
 mod geometry;
 mod goertzel;
+mod indicator_detector;
 pub mod model;
 mod model_detector;
 mod parameter_kalman;
@@ -59,7 +60,7 @@ mod wheel;
 mod wheel_inputs;
 mod zone;
 
-pub use biquad::Biquad;
+pub use biquad::{BandPass, Biquad};
 pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
 pub use corner_monitor::{
@@ -73,6 +74,7 @@ pub use error::{Error, ErrorKind};
 pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
 pub use geometry::{DrivenAxle, VehicleGeometry};
 pub use goertzel::GoertzelBank;
+pub use indicator_detector::{CornerIndicators, IndicatorDetector, IndicatorTests};
 pub use model_detector::{CornerModel, ModelDetector};
 pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
 pub use riccati::{CareSolution, SteadyKalman, care_residual, solve_care, steady_kalman};

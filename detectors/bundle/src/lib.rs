@@ -11,7 +11,8 @@
 //!   detector and the field.
 //! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
 //!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
-//!   road-input signal; `chassis-spectrum` and `uio` for cars with per-corner chassis accelerometers.
+//!   road-input signal; `chassis-spectrum`, `uio` and `kalman-input` for cars with per-corner chassis
+//!   accelerometers.
 //!
 //! With the `typetag` feature, [`DetectorConfig`] also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
@@ -45,6 +46,7 @@ use itpms_cls::ClsParams;
 use itpms_core::Detector;
 use itpms_ct_rls::CtParams;
 use itpms_dt_rls::DtParams;
+use itpms_kalman_input::KalmanInputParams;
 use itpms_load_sensitivity::LoadParams;
 use itpms_supervisor::{Supervisor, SupervisorParams};
 use itpms_uio::UioParams;
@@ -180,6 +182,13 @@ impl DetectorParams for UioParams {
     }
 }
 
+impl DetectorParams for KalmanInputParams {
+    const TAG: &'static str = "kalman-input";
+    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build()?))
+    }
+}
+
 impl DetectorParams for ChassisSpectrumParams {
     const TAG: &'static str = "chassis-spectrum";
     fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
@@ -237,6 +246,7 @@ impl Registry {
         let _ = r.register::<ClsParams>();
         let _ = r.register::<ChassisSpectrumParams>();
         let _ = r.register::<UioParams>();
+        let _ = r.register::<KalmanInputParams>();
         r
     }
 
@@ -393,3 +403,5 @@ typetag_impl!(ClsParams, "cls");
 typetag_impl!(ChassisSpectrumParams, "chassis-spectrum");
 #[cfg(feature = "typetag")]
 typetag_impl!(UioParams, "uio");
+#[cfg(feature = "typetag")]
+typetag_impl!(KalmanInputParams, "kalman-input");

@@ -156,6 +156,10 @@ fn model_based_detectors_configure_from_a_file() {
         portrait = [0.02, 0.06]
         [detector.observer]
         drift_pole_radps = 0.3
+        [[detector]]
+        type = "kalman-input"
+        [detector.filter]
+        road_pole_radps = 5.0
         "#,
     )
     .unwrap()
@@ -163,7 +167,14 @@ fn model_based_detectors_configure_from_a_file() {
     .unwrap();
     assert_eq!(
         s.detector_names(),
-        ["ct-rls", "dt-rls", "cls", "chassis-spectrum", "uio"]
+        [
+            "ct-rls",
+            "dt-rls",
+            "cls",
+            "chassis-spectrum",
+            "uio",
+            "kalman-input"
+        ]
     );
     let e = build_err("[[detector]]\ntype = \"chassis-spectrum\"\nshift = 0.01\n");
     assert!(e.contains("chassis-spectrum") && e.contains("shift"), "{e}");

@@ -6,10 +6,8 @@ use alloc::vec;
 use alloc::vec::Vec;
 
 use itpms_core::{
-    ContextQuantity, CornerData, CornerFeed, Detector, Direction, Error, Evidence, FeedParams,
-    GoertzelBank, Hypothesis, Magnitude, OperatingZone, PerWheel, SHIFT_TEST_PARTS, ShiftParams,
-    ShiftTest, StateReader, StateWriter, Trapezoid, VehicleContext, VehicleSample, Wheel, WheelSet,
-    after_block, between_blocks,
+    CornerData, CornerIndicators, Direction, Error, FeedParams, GoertzelBank, IndicatorDetector,
+    IndicatorTests, Magnitude, ShiftParams, StateReader, StateWriter, VehicleSample,
 };
 use serde::{Deserialize, Serialize};
 
@@ -123,7 +121,16 @@ impl ChassisSpectrumParams {
 
     /// Checks the parameters and builds the detector.
     pub fn build(self) -> Result<ChassisSpectrum, Error> {
-        ChassisSpectrum::with_params(self)
+        self.check()?;
+        IndicatorDetector::new(
+            "chassis-spectrum",
+            ChassisCorner::new(&self),
+            self.feed,
+            IndicatorTests {
+                tests: [self.test()],
+                votes: 1,
+            },
+        )
     }
 
     /// The tyre-stiffness change that moves the wheel hop by the relative change `df`:
@@ -146,21 +153,12 @@ pub struct WindowStats {
     pub distance: f64,
 }
 
-/// One corner: its filter bank, the learned normalised spectrum and the centroid test.
-#[derive(Clone, Debug, PartialEq)]
-struct Corner {
-    bank: GoertzelBank,
-    sample_rate_hz: f64,
-    scratch: Vec<f64>,
-    /// Sum of the learning windows' normalised spectra, and their count.
-    baseline: Vec<f64>,
-    baseline_windows: u32,
-    test: ShiftTest,
-    last: Option<WindowStats>,
-}
+/// The sampling rate the banks are built for until the data say otherwise, Hz.
+const DEFAULT_RATE_HZ: f64 = 500.0;
 
 /// The chassis-acceleration spectrum detector (thesis 3.1.1): a soft tyre lowers the
-/// wheel-hop resonance, which the chassis feels at each corner.
+/// wheel-hop resonance, which the chassis feels at each corner; built by
+/// [`ChassisSpectrumParams::build`].
 ///
 /// Per corner, the high-rate chassis vertical acceleration passes a Goertzel filter bank on
 /// the wheel-hop band (5-18 Hz by default, 0.5 Hz bins, 1 s Hann frames; constant memory, no
@@ -175,42 +173,34 @@ struct Corner {
 /// below `min_band_rms_mps2` (a smooth road, the sensor's noise) are not tested.
 ///
 /// ```
-/// use itpms_chassis_spectrum::ChassisSpectrum;
+/// use itpms_chassis_spectrum::ChassisSpectrumParams;
 /// use itpms_core::{Detector, VehicleContext, VehicleSample};
-/// let mut d = ChassisSpectrum::new()?;
+/// let mut d = ChassisSpectrumParams::default().build()?;
 /// // A car without chassis accelerometers: unavailable, with the reason.
 /// let e = d.update(&VehicleSample { time_s: 1.0, ..Default::default() }, &VehicleContext::default());
 /// assert!(!e.is_available() && e.is_neutral());
 /// # Ok::<(), itpms_core::Error>(())
 /// ```
-#[derive(Clone, Debug)]
-pub struct ChassisSpectrum {
+pub type ChassisSpectrum = IndicatorDetector<ChassisCorner, 1>;
+
+/// One corner of [`ChassisSpectrum`]: its filter bank and the learned normalised spectrum.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ChassisCorner {
     params: ChassisSpectrumParams,
-    zone: OperatingZone,
-    feed: CornerFeed,
-    fresh: Corner,
-    corners: PerWheel<Corner>,
+    bank: GoertzelBank,
+    sample_rate_hz: f64,
+    scratch: Vec<f64>,
+    /// Sum of the learning windows' normalised spectra, and their count.
+    baseline: Vec<f64>,
+    baseline_windows: u32,
+    last: Option<WindowStats>,
 }
 
-/// The sampling rate the banks are built for until the data say otherwise, Hz.
-const DEFAULT_RATE_HZ: f64 = 500.0;
-
-impl ChassisSpectrum {
-    /// The detector with default parameters.
-    pub fn new() -> Result<Self, Error> {
-        Self::with_params(ChassisSpectrumParams::default())
-    }
-
-    /// The detector with `params`.
-    pub fn with_params(params: ChassisSpectrumParams) -> Result<Self, Error> {
-        params.check()?;
-        let feed = CornerFeed::chassis_only(params.feed)?;
-        let v = params.feed.min_speed_mps;
-        let zone = OperatingZone::new()
-            .with_range(ContextQuantity::SpeedMps, Trapezoid::at_least(v * 0.8, v)?)
-            .requiring(feed.required());
+impl ChassisCorner {
+    fn new(params: &ChassisSpectrumParams) -> Self {
         let bins = usize::from(params.bins);
-        let fresh = Corner {
+        ChassisCorner {
+            params: *params,
             bank: GoertzelBank::new(
                 params.band_low_hz,
                 params.bin_hz,
@@ -222,123 +212,13 @@ impl ChassisSpectrum {
             scratch: vec![0.0; bins],
             baseline: vec![0.0; bins],
             baseline_windows: 0,
-            test: ShiftTest::new(params.test())?,
             last: None,
-        };
-        Ok(ChassisSpectrum {
-            params,
-            zone,
-            feed,
-            corners: PerWheel::from_fn(|_| fresh.clone()),
-            fresh,
-        })
-    }
-
-    /// The parameters.
-    pub fn params(&self) -> &ChassisSpectrumParams {
-        &self.params
-    }
-
-    /// Whether every corner has learned its spectrum.
-    pub fn learned(&self) -> bool {
-        self.corners.iter().all(|(_, c)| c.test.learned())
-    }
-
-    /// The corners whose tyre test has decided.
-    pub fn alarm(&self) -> WheelSet {
-        Wheel::ALL
-            .into_iter()
-            .filter(|&w| self.corners[w].test.alarm())
-            .fold(WheelSet::EMPTY, WheelSet::with)
-    }
-
-    /// Each corner's last tested window (`None` before one).
-    pub fn last_windows(&self) -> PerWheel<Option<WindowStats>> {
-        PerWheel::from_fn(|w| self.corners[w].last)
-    }
-
-    /// Each corner's learned band centroid, Hz (NaN before learning began).
-    pub fn learned_centroid_hz(&self) -> PerWheel<f64> {
-        PerWheel::from_fn(|w| libm::exp(self.corners[w].test.learned_mean()))
-    }
-
-    /// Each corner's last relative change of the band centroid since learning.
-    pub fn centroid_changes(&self) -> PerWheel<f64> {
-        PerWheel::from_fn(|w| libm::expm1(self.corners[w].test.last_change()))
-    }
-
-    fn feed_corner(corner: &mut Corner, params: &ChassisSpectrumParams, data: &CornerData<'_>) {
-        let rate = 1.0 / data.period_s;
-        if libm::fabs(rate / corner.sample_rate_hz - 1.0) > 1e-6 {
-            corner.sample_rate_hz = rate;
-            corner.bank.retune(rate, frame_len(params.frame_s, rate));
-        }
-        if data.restart || !data.valid {
-            corner.bank.abandon_block();
-        }
-        if data.valid {
-            for &y in data.y {
-                corner.bank.push(y);
-            }
         }
     }
 
-    /// Closes a window of `corner`: its statistics, and the test's increment once learned.
-    fn close_window(
-        corner: &mut Corner,
-        params: &ChassisSpectrumParams,
-        time_s: f64,
-    ) -> Option<(WindowStats, Option<f64>)> {
-        let frames = corner.bank.take_mean_power(&mut corner.scratch);
-        if frames < u32::from(params.min_frames) {
-            return None;
-        }
-        // Mean power per bin -> variance per bin: white noise of variance s^2 gives s^2 in
-        // each bin (3 N / 8 is the Hann window's power gain); a bin spans 2 df / fs of it.
-        let n = f64::from(corner.bank.block_len());
-        let to_variance = 8.0 / (3.0 * n) * 2.0 * params.bin_hz / corner.sample_rate_hz;
-        let (mut total, mut moment) = (0.0, 0.0);
-        for (k, p) in corner.scratch.iter().enumerate() {
-            if !p.is_finite() {
-                return None;
-            }
-            total += p;
-            moment += p * corner.bank.bin_hz(k);
-        }
-        let band_rms = libm::sqrt(total * to_variance);
-        if !(band_rms >= params.min_band_rms_mps2 && total > 0.0) {
-            return None;
-        }
-        let centroid = moment / total;
-        for p in corner.scratch.iter_mut() {
-            *p /= total;
-        }
-        let learning = !corner.test.learned();
-        let distance = if learning {
-            f64::NAN
-        } else {
-            let scale = 1.0 / f64::from(corner.baseline_windows.max(1));
-            corner
-                .scratch
-                .iter()
-                .zip(&corner.baseline)
-                .map(|(p, b)| (p - b * scale) * (p - b * scale))
-                .sum()
-        };
-        let llr = corner.test.add(libm::log(centroid), time_s);
-        if learning {
-            for (b, p) in corner.baseline.iter_mut().zip(&corner.scratch) {
-                *b += p;
-            }
-            corner.baseline_windows += 1;
-        }
-        let stats = WindowStats {
-            band_rms_mps2: band_rms,
-            centroid_hz: centroid,
-            distance,
-        };
-        corner.last = Some(stats);
-        Some((stats, llr))
+    /// The last tested window (`None` before one).
+    pub fn last(&self) -> Option<WindowStats> {
+        self.last
     }
 }
 
@@ -346,99 +226,104 @@ fn frame_len(frame_s: f64, rate_hz: f64) -> u32 {
     libm::round(frame_s * rate_hz).clamp(1.0, 1e6) as u32
 }
 
-impl Detector for ChassisSpectrum {
-    fn name(&self) -> &str {
-        "chassis-spectrum"
+impl CornerIndicators<1> for ChassisCorner {
+    fn feed(&mut self, data: &CornerData<'_>, _sample: &VehicleSample<'_>) {
+        let rate = 1.0 / data.period_s;
+        if libm::fabs(rate / self.sample_rate_hz - 1.0) > 1e-6 && rate.is_finite() && rate > 0.0 {
+            self.sample_rate_hz = rate;
+            self.bank.retune(rate, frame_len(self.params.frame_s, rate));
+        }
+        if data.restart || !data.valid {
+            self.bank.abandon_block();
+        }
+        if data.valid {
+            for &y in data.y {
+                self.bank.push(y);
+            }
+        }
     }
 
-    fn version(&self) -> u32 {
-        1
-    }
-
-    fn zone(&self) -> &OperatingZone {
-        &self.zone
-    }
-
-    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
-        let (corners, params) = (&mut self.corners, &self.params);
-        let closed = match self.feed.feed(sample, |data| {
-            Self::feed_corner(&mut corners[data.wheel], params, &data);
-        }) {
-            Ok(closed) => closed,
-            Err(reason) => return Evidence::unavailable(reason),
+    fn finish(&mut self, learning: bool) -> Option<[f64; 1]> {
+        let params = &self.params;
+        let frames = self.bank.take_mean_power(&mut self.scratch);
+        if frames < u32::from(params.min_frames) {
+            return None;
+        }
+        // Mean power per bin -> variance per bin: white noise of variance s^2 gives s^2 in
+        // each bin (3 N / 8 is the Hann window's power gain); a bin spans 2 df / fs of it.
+        let n = f64::from(self.bank.block_len());
+        let to_variance = 8.0 / (3.0 * n) * 2.0 * params.bin_hz / self.sample_rate_hz;
+        let (mut total, mut moment) = (0.0, 0.0);
+        for (k, p) in self.scratch.iter().enumerate() {
+            if !p.is_finite() {
+                return None;
+            }
+            total += p;
+            moment += p * self.bank.bin_hz(k);
+        }
+        let band_rms = libm::sqrt(total * to_variance);
+        if !(band_rms >= params.min_band_rms_mps2 && total > 0.0) {
+            return None;
+        }
+        let centroid = moment / total;
+        for p in self.scratch.iter_mut() {
+            *p /= total;
+        }
+        let distance = if learning {
+            for (b, p) in self.baseline.iter_mut().zip(&self.scratch) {
+                *b += p;
+            }
+            self.baseline_windows += 1;
+            f64::NAN
+        } else {
+            let scale = 1.0 / f64::from(self.baseline_windows.max(1));
+            self.scratch
+                .iter()
+                .zip(&self.baseline)
+                .map(|(p, b)| (p - b * scale) * (p - b * scale))
+                .sum()
         };
-        let learning = !self.learned();
-        if !closed {
-            return between_blocks(learning);
-        }
-        let mut e = Evidence::available(1.0);
-        let mut tested = false;
-        let scale = itpms_core::DECISION_LEVEL / self.params.cusum_threshold;
-        for w in Wheel::ALL {
-            let corner = &mut self.corners[w];
-            let Some((_, llr)) = Self::close_window(corner, &self.params, sample.time_s) else {
-                continue;
-            };
-            tested = true;
-            if let Some(llr) = llr {
-                e.add(w, Hypothesis::Deflation, llr * scale);
-                let df = libm::expm1(corner.test.last_change());
-                let sd = corner.test.learned_sd();
-                let slope = 2.0 * (1.0 + self.params.spring_to_tyre_stiffness);
-                e.set_magnitude(
-                    w,
-                    Hypothesis::Deflation,
-                    Magnitude {
-                        relative_change: self.params.stiffness_change(df),
-                        sd: slope * sd,
-                    },
-                );
-            }
-        }
-        after_block(e, learning, tested)
+        self.last = Some(WindowStats {
+            band_rms_mps2: band_rms,
+            centroid_hz: centroid,
+            distance,
+        });
+        Some([libm::log(centroid)])
     }
 
-    fn reset(&mut self) {
-        self.corners = PerWheel::from_fn(|_| self.fresh.clone());
-        self.feed.reset();
+    fn restart(&mut self) {
+        self.bank.clear_window();
+        self.bank.abandon_block();
+        self.last = None;
     }
 
-    fn snapshot(&self, out: &mut Vec<u8>) {
-        let mut w = StateWriter::new(out);
-        for wheel in Wheel::ALL {
-            let c = &self.corners[wheel];
-            w.f64s(&c.test.to_parts());
-            w.u64(u64::from(c.baseline_windows));
-            w.f64s(&c.baseline);
-        }
-        w.f64(self.feed.last_time_s());
+    /// From the centroid's change: the wheel hop `~ sqrt(ks + kt)`.
+    fn magnitude(&self, changes: &[f64; 1], sds: &[f64; 1]) -> Option<Magnitude> {
+        let df = libm::expm1(changes[0]);
+        df.is_finite().then(|| Magnitude {
+            relative_change: self.params.stiffness_change(df),
+            sd: 2.0 * (1.0 + self.params.spring_to_tyre_stiffness) * sds[0],
+        })
     }
 
-    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
-        let mut r = StateReader::new("chassis-spectrum", state);
-        let mut next = self.clone();
-        for wheel in Wheel::ALL {
-            let c = &mut next.corners[wheel];
-            let mut parts = [0.0; SHIFT_TEST_PARTS];
-            r.f64s(&mut parts)?;
-            c.test.restore(&parts)?;
-            c.baseline_windows = u32::try_from(r.u64()?).unwrap_or(u32::MAX);
-            r.f64s(&mut c.baseline)?;
-            if c.baseline.iter().any(|b| !(b.is_finite() && *b >= 0.0)) {
-                return Err(Error::InvalidParameter {
-                    name: "chassis-spectrum baseline",
-                    value: f64::NAN,
-                    reason: "must be finite and not negative",
-                });
-            }
-            c.bank.clear_window();
-            c.bank.abandon_block();
-            c.last = None;
+    fn snapshot(&self, out: &mut StateWriter<'_>) {
+        out.u64(u64::from(self.baseline_windows));
+        out.f64s(&self.baseline);
+    }
+
+    fn restore(&mut self, state: &mut StateReader<'_>) -> Result<(), Error> {
+        let windows = u32::try_from(state.u64()?).unwrap_or(u32::MAX);
+        let mut baseline = self.baseline.clone();
+        state.f64s(&mut baseline)?;
+        if baseline.iter().any(|b| !(b.is_finite() && *b >= 0.0)) {
+            return Err(Error::InvalidParameter {
+                name: "chassis-spectrum baseline",
+                value: f64::NAN,
+                reason: "must be finite and not negative",
+            });
         }
-        let last = r.f64()?;
-        r.finish()?;
-        next.feed.resume_at(last);
-        *self = next;
+        self.baseline = baseline;
+        self.baseline_windows = windows;
         Ok(())
     }
 }

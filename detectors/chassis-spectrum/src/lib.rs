@@ -12,11 +12,10 @@
 //! after construction).
 //!
 //! ```
-//! use itpms_chassis_spectrum::{ChassisSpectrum, ChassisSpectrumParams};
-//! let d = ChassisSpectrum::new()?;
-//! assert_eq!(d.params().bins, 26);
-//! // A -13 % tyre stiffness lowers the wheel hop about 6 % (ks / kt = 0.075).
+//! use itpms_chassis_spectrum::ChassisSpectrumParams;
 //! let p = ChassisSpectrumParams::default();
+//! assert_eq!(p.bins, 26);
+//! // A -13 % tyre stiffness lowers the wheel hop about 6 % (ks / kt = 0.075).
 //! assert!((p.stiffness_change(-0.06) + 0.13).abs() < 0.01);
 //! # Ok::<(), itpms_core::Error>(())
 //! ```
@@ -26,4 +25,4 @@ extern crate alloc;
 
 mod detector;
 
-pub use detector::{ChassisSpectrum, ChassisSpectrumParams, WindowStats};
+pub use detector::{ChassisCorner, ChassisSpectrum, ChassisSpectrumParams, WindowStats};

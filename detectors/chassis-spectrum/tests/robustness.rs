@@ -1,13 +1,19 @@
 //! The chassis-spectrum detector against bad input and bad settings, and its snapshot.
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use itpms_chassis_spectrum::{ChassisSpectrum, ChassisSpectrumParams};
+use itpms_chassis_spectrum::ChassisSpectrumParams;
 
 #[test]
 fn random_input_is_safe() {
-    itpms_conformance::random_input_is_safe(|| Box::new(ChassisSpectrum::new().unwrap()), 64);
-    itpms_conformance::block_inputs_are_safe(|| Box::new(ChassisSpectrum::new().unwrap()), 128);
-    let mut d = ChassisSpectrum::new().unwrap();
+    itpms_conformance::random_input_is_safe(
+        || Box::new(ChassisSpectrumParams::default().build().unwrap()),
+        64,
+    );
+    itpms_conformance::block_inputs_are_safe(
+        || Box::new(ChassisSpectrumParams::default().build().unwrap()),
+        128,
+    );
+    let mut d = ChassisSpectrumParams::default().build().unwrap();
     itpms_conformance::snapshot_round_trips(&mut d);
 }
 

@@ -38,7 +38,7 @@ fn closed_form_centroid_hz(kt: f64) -> f64 {
 /// eq 3.2 distance over the windows of `[from_s, to_s)`.
 fn centroids(cfg: SimConfig, from_s: f64, to_s: f64) -> (ChassisSpectrum, [f64; 4], [f64; 4]) {
     let mut sim = Simulator::new(cfg).unwrap();
-    let mut d = ChassisSpectrum::new().unwrap();
+    let mut d = ChassisSpectrumParams::default().build().unwrap();
     let ctx = VehicleContext::default();
     let (mut sum, mut n, mut distance) = ([0.0; 4], [0usize; 4], [0.0; 4]);
     let mut seen = [None; 4];
@@ -46,7 +46,7 @@ fn centroids(cfg: SimConfig, from_s: f64, to_s: f64) -> (ChassisSpectrum, [f64; 
         d.update(&tick.sample, &ctx);
         let t = tick.sample.time_s;
         for (i, w) in Wheel::ALL.into_iter().enumerate() {
-            let last = d.last_windows()[w];
+            let last = d.corners()[w].last();
             if last != seen[i] {
                 seen[i] = last;
                 if let Some(s) = last
@@ -84,7 +84,7 @@ fn a_soft_tyre_lowers_its_corner_s_wheel_hop() {
         duration_s: 30.0,
     });
     let (d, after, distance) = centroids(cfg, 960.0, 1500.0);
-    let before = d.learned_centroid_hz();
+    let before = d.learned_means().map(|m| m[0].exp());
     let ratio = after[0] / before[Wheel::FL];
     let (nominal, soft) = (
         closed_form_centroid_hz(200e3),
@@ -152,10 +152,7 @@ fn held_speed_runs_are_what_they_say() {
 #[test]
 #[ignore = "Monte Carlo: 40 drives of 41 min; cargo test --release -- --include-ignored"]
 fn detects_a_soft_tyre_on_one_corner() {
-    let (share, early) =
-        chassis_tyre_stiffness_suite("chassis-spectrum", ChassisSpectrum::new_unwrapped, |d| {
-            d.alarm()
-        });
+    let (share, early) = chassis_tyre_stiffness_suite("chassis-spectrum", make, |d| d.alarm());
     assert!(share >= 0.9, "{share}");
     assert_eq!(early, 0);
 }
@@ -167,10 +164,10 @@ fn detects_a_soft_tyre_on_one_corner() {
 fn no_false_detection_in_20_fault_free_hours() {
     let false_alarms = chassis_fault_free_suite(
         "chassis-spectrum",
-        ChassisSpectrum::new_unwrapped,
+        make,
         |d| d.alarm(),
         |d| {
-            let c = d.centroid_changes();
+            let c = d.changes().map(|c| c[0].exp_m1());
             format!(
                 "last centroid changes {:+.3} {:+.3} {:+.3} {:+.3}",
                 c.fl, c.fr, c.rl, c.rr
@@ -180,12 +177,6 @@ fn no_false_detection_in_20_fault_free_hours() {
     assert_eq!(false_alarms, 0);
 }
 
-trait Unwrapped {
-    fn new_unwrapped() -> Self;
-}
-
-impl Unwrapped for ChassisSpectrum {
-    fn new_unwrapped() -> Self {
-        ChassisSpectrumParams::default().build().unwrap()
-    }
+fn make() -> ChassisSpectrum {
+    ChassisSpectrumParams::default().build().unwrap()
 }

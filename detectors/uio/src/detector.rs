@@ -1,13 +1,9 @@
 //! The unknown-input-observer detector: the road reconstructed per corner, three tests on
 //! the reconstruction and their two-of-three vote.
 
-use alloc::vec::Vec;
-
 use itpms_core::{
-    ContextQuantity, CornerData, CornerFeed, DECISION_LEVEL, Detector, Direction, Error, Evidence,
-    FeedParams, Hypothesis, OperatingZone, PerWheel, SHIFT_TEST_PARTS, ShiftParams, ShiftTest,
-    Signal, StateReader, StateWriter, Trapezoid, VehicleContext, VehicleSample, Wheel, WheelSet,
-    after_block, between_blocks,
+    CornerData, CornerIndicators, Direction, Error, FeedParams, IndicatorDetector, IndicatorTests,
+    ShiftParams, VehicleSample,
 };
 use serde::{Deserialize, Serialize};
 
@@ -109,51 +105,24 @@ impl UioParams {
 
     /// Checks the parameters and builds the detector.
     pub fn build(self) -> Result<Uio, Error> {
-        Uio::with_params(self)
+        self.check()?;
+        IndicatorDetector::new(
+            "uio",
+            UioCorner::new(&self, DEFAULT_RATE_HZ, false)?,
+            self.feed,
+            IndicatorTests {
+                tests: self.tests(),
+                votes: 2,
+            },
+        )
     }
 }
 
 /// The sampling rate the observers are built for until the data say otherwise, Hz.
 const DEFAULT_RATE_HZ: f64 = 500.0;
 
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Corner {
-    observer: RoadObserver,
-    window: IndicatorWindow,
-    deflection: bool,
-    /// The deflection's static level, m (NaN before the first value).
-    static_m: f64,
-    /// Sum of squared chassis acceleration over the window, and its samples.
-    accel: (f64, u64),
-    tests: [ShiftTest; 3],
-    last: Option<WindowIndicators>,
-}
-
-impl Corner {
-    fn new(p: &UioParams, rate_hz: f64, deflection: bool) -> Result<Self, Error> {
-        let [t1, t2, t3] = p.tests();
-        Ok(Corner {
-            observer: RoadObserver::new(&p.observer, rate_hz, deflection)?,
-            window: IndicatorWindow::new(p.bands, p.observer.corner.kt_n_per_m, rate_hz),
-            deflection,
-            static_m: f64::NAN,
-            accel: (0.0, 0),
-            tests: [
-                ShiftTest::new(t1)?,
-                ShiftTest::new(t2)?,
-                ShiftTest::new(t3)?,
-            ],
-            last: None,
-        })
-    }
-
-    fn votes(&self) -> usize {
-        self.tests.iter().filter(|t| t.alarm()).count()
-    }
-}
-
 /// The unknown-input-observer detector (thesis 5.6) for cars with per-corner chassis
-/// accelerometers: no road input needed.
+/// accelerometers: no road input needed; built by [`UioParams::build`].
 ///
 /// Per corner a reduced-order unknown input observer ([`RoadObserver`]) reconstructs the
 /// road under the wheel from the chassis acceleration (and the suspension deflection when
@@ -167,228 +136,120 @@ impl Corner {
 ///
 /// ```
 /// use itpms_core::{Detector, VehicleContext, VehicleSample};
-/// use itpms_uio::Uio;
-/// let mut d = Uio::new()?;
+/// use itpms_uio::UioParams;
+/// let mut d = UioParams::default().build()?;
 /// let e = d.update(&VehicleSample { time_s: 1.0, ..Default::default() }, &VehicleContext::default());
 /// assert!(!e.is_available() && e.is_neutral()); // no chassis accelerometers
 /// # Ok::<(), itpms_core::Error>(())
 /// ```
-#[derive(Clone, Debug)]
-pub struct Uio {
+pub type Uio = IndicatorDetector<UioCorner, 3>;
+
+/// One corner of [`Uio`]: the observer and the window of its indicators.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct UioCorner {
     params: UioParams,
-    zone: OperatingZone,
-    feed: CornerFeed,
-    corners: PerWheel<Corner>,
+    observer: RoadObserver,
+    window: IndicatorWindow,
+    deflection: bool,
+    /// The deflection's static level, m (NaN before the first value).
+    static_m: f64,
+    /// Sum of squared chassis acceleration over the window, and its samples.
+    accel: (f64, u64),
+    last: Option<WindowIndicators>,
 }
 
-impl Uio {
-    /// The detector with default parameters.
-    pub fn new() -> Result<Self, Error> {
-        Self::with_params(UioParams::default())
-    }
-
-    /// The detector with `params`.
-    pub fn with_params(params: UioParams) -> Result<Self, Error> {
-        params.check()?;
-        let feed = CornerFeed::chassis_only(params.feed)?;
-        let v = params.feed.min_speed_mps;
-        let zone = OperatingZone::new()
-            .with_range(ContextQuantity::SpeedMps, Trapezoid::at_least(v * 0.8, v)?)
-            .requiring(feed.required());
-        let corner = Corner::new(&params, DEFAULT_RATE_HZ, false)?;
-        Ok(Uio {
-            params,
-            zone,
-            feed,
-            corners: PerWheel::splat(corner),
+impl UioCorner {
+    fn new(p: &UioParams, rate_hz: f64, deflection: bool) -> Result<Self, Error> {
+        Ok(UioCorner {
+            params: *p,
+            observer: RoadObserver::new(&p.observer, rate_hz, deflection)?,
+            window: IndicatorWindow::new(p.bands, p.observer.corner.kt_n_per_m, rate_hz),
+            deflection,
+            static_m: f64::NAN,
+            accel: (0.0, 0),
+            last: None,
         })
     }
 
-    /// The parameters.
-    pub fn params(&self) -> &UioParams {
-        &self.params
+    /// The observer.
+    pub fn observer(&self) -> &RoadObserver {
+        &self.observer
     }
 
-    /// Whether every corner has learned its indicators.
-    pub fn learned(&self) -> bool {
-        self.corners
-            .iter()
-            .all(|(_, c)| c.tests.iter().all(|t| t.learned()))
+    /// The last tested window's indicators.
+    pub fn last(&self) -> Option<WindowIndicators> {
+        self.last
     }
 
-    /// The corners where two of the three tests have decided.
-    pub fn alarm(&self) -> WheelSet {
-        Wheel::ALL
-            .into_iter()
-            .filter(|&w| self.corners[w].votes() >= 2)
-            .fold(WheelSet::EMPTY, WheelSet::with)
+    /// Whether the observer uses the suspension deflection.
+    pub fn uses_deflection(&self) -> bool {
+        self.deflection
     }
+}
 
-    /// How many of the three tests have decided, per corner.
-    pub fn votes(&self) -> PerWheel<usize> {
-        self.corners.map(|c| c.votes())
-    }
-
-    /// Each corner's last window's indicators.
-    pub fn last_windows(&self) -> PerWheel<Option<WindowIndicators>> {
-        self.corners.map(|c| c.last)
-    }
-
-    /// Each corner's last changes of the three indicators since learning.
-    pub fn changes(&self) -> PerWheel<[f64; 3]> {
-        self.corners.map(|c| c.tests.map(|t| t.last_change()))
-    }
-
-    fn feed_corner(
-        corner: &mut Corner,
-        params: &UioParams,
-        data: &CornerData<'_>,
-        deflection: Signal<f64>,
-    ) {
+impl CornerIndicators<3> for UioCorner {
+    fn feed(&mut self, data: &CornerData<'_>, sample: &VehicleSample<'_>) {
+        let params = &self.params;
+        let deflection = sample.suspension_deflection_m[data.wheel];
         let rate = 1.0 / data.period_s;
         let fitted = params.use_deflection && deflection.finite().is_some();
-        if (libm::fabs(rate / corner.observer.sample_rate_hz() - 1.0) > 1e-6
-            || fitted != corner.deflection)
+        if (libm::fabs(rate / self.observer.sample_rate_hz() - 1.0) > 1e-6
+            || fitted != self.deflection)
             && let Ok(o) = RoadObserver::new(&params.observer, rate, fitted)
         {
-            corner.observer = o;
-            corner.window =
+            self.observer = o;
+            self.window =
                 IndicatorWindow::new(params.bands, params.observer.corner.kt_n_per_m, rate);
-            corner.deflection = fitted;
+            self.deflection = fitted;
         }
         if data.restart || !data.valid {
-            corner.observer.restart();
-            corner.window.restart();
+            self.observer.restart();
+            self.window.restart();
         }
         if !data.valid {
             return;
         }
         let dynamic = deflection.finite().filter(|_| fitted).map(|d| {
             let span = data.y.len() as f64 * data.period_s;
-            if corner.static_m.is_finite() {
+            if self.static_m.is_finite() {
                 let alpha = (span / params.static_deflection_time_s).min(1.0);
-                corner.static_m += alpha * (d - corner.static_m);
+                self.static_m += alpha * (d - self.static_m);
             } else {
-                corner.static_m = d;
+                self.static_m = d;
             }
-            d - corner.static_m
+            d - self.static_m
         });
         for &y in data.y {
-            let e = corner.observer.step(y, dynamic);
-            corner.window.push(e.road_m, e.tyre_force_n);
+            let e = self.observer.step(y, dynamic);
+            self.window.push(e.road_m, e.tyre_force_n);
             if y.is_finite() {
-                corner.accel.0 += y * y;
-                corner.accel.1 += 1;
+                self.accel.0 += y * y;
+                self.accel.1 += 1;
             }
         }
     }
-}
 
-impl Detector for Uio {
-    fn name(&self) -> &str {
-        "uio"
-    }
-
-    fn version(&self) -> u32 {
-        1
-    }
-
-    fn zone(&self) -> &OperatingZone {
-        &self.zone
-    }
-
-    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
-        let (corners, params) = (&mut self.corners, &self.params);
-        let deflection = sample.suspension_deflection_m;
-        let closed = match self.feed.feed(sample, |data| {
-            Self::feed_corner(
-                &mut corners[data.wheel],
-                params,
-                &data,
-                deflection[data.wheel],
-            );
-        }) {
-            Ok(closed) => closed,
-            Err(reason) => return Evidence::unavailable(reason),
-        };
-        let learning = !self.learned();
-        if !closed {
-            return between_blocks(learning);
+    fn finish(&mut self, _learning: bool) -> Option<[f64; 3]> {
+        let (sum, n) = core::mem::take(&mut self.accel);
+        let rms = libm::sqrt(sum / n.max(1) as f64);
+        let ind = self.window.finish()?;
+        if rms < self.params.min_accel_rms_mps2 {
+            return None;
         }
-        let mut e = Evidence::available(1.0);
-        let mut tested = false;
-        let scale = DECISION_LEVEL / self.params.cusum_threshold;
-        for w in Wheel::ALL {
-            let c = &mut self.corners[w];
-            let (sum, n) = core::mem::take(&mut c.accel);
-            let rms = libm::sqrt(sum / n.max(1) as f64);
-            let window = c.window.finish();
-            let Some(ind) = window.filter(|_| rms >= self.params.min_accel_rms_mps2) else {
-                continue;
-            };
-            c.last = Some(ind);
-            tested = true;
-            let x = [
-                ind.compliance,
-                ind.band_ratio_ln,
-                libm::log(ind.portrait_hz),
-            ];
-            let mut llr = [0.0; 3];
-            let mut all = true;
-            for ((l, t), x) in llr.iter_mut().zip(c.tests.iter_mut()).zip(x) {
-                match t.add(x, sample.time_s) {
-                    Some(v) => *l = v,
-                    None => all = false,
-                }
-            }
-            if all {
-                llr.sort_by(f64::total_cmp);
-                e.add(w, Hypothesis::Deflation, llr[1] * scale);
-            }
-        }
-        after_block(e, learning, tested)
+        self.last = Some(ind);
+        Some([
+            ind.compliance,
+            ind.band_ratio_ln,
+            libm::log(ind.portrait_hz),
+        ])
     }
 
-    fn reset(&mut self) {
-        for (_, c) in self.corners.iter_mut() {
-            if let Ok(fresh) = Corner::new(&self.params, c.observer.sample_rate_hz(), false) {
-                *c = fresh;
-            }
-        }
-        self.feed.reset();
-    }
-
-    fn snapshot(&self, out: &mut Vec<u8>) {
-        let mut w = StateWriter::new(out);
-        for wheel in Wheel::ALL {
-            for t in &self.corners[wheel].tests {
-                w.f64s(&t.to_parts());
-            }
-        }
-        w.f64(self.feed.last_time_s());
-    }
-
-    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
-        let mut r = StateReader::new("uio", state);
-        let mut next = self.clone();
-        for wheel in Wheel::ALL {
-            let c = &mut next.corners[wheel];
-            for t in &mut c.tests {
-                let mut parts = [0.0; SHIFT_TEST_PARTS];
-                r.f64s(&mut parts)?;
-                t.restore(&parts)?;
-            }
-            c.observer.restart();
-            c.window.restart();
-            c.window.finish();
-            c.accel = (0.0, 0);
-            c.static_m = f64::NAN;
-            c.last = None;
-        }
-        let last = r.f64()?;
-        r.finish()?;
-        next.feed.resume_at(last);
-        *self = next;
-        Ok(())
+    fn restart(&mut self) {
+        self.observer.restart();
+        self.window.restart();
+        self.window.finish();
+        self.accel = (0.0, 0);
+        self.static_m = f64::NAN;
+        self.last = None;
     }
 }

@@ -15,7 +15,7 @@
 //! 3. *phase portrait*: the mean angular rate of the wheel-hop band's phase portrait
 //!    `(u, u')`, `sqrt(var u' / var u)` (falls with the wheel hop).
 
-use itpms_core::Biquad;
+use itpms_core::BandPass;
 use serde::{Deserialize, Serialize};
 
 /// Bands of the indicators.
@@ -50,31 +50,6 @@ pub struct WindowIndicators {
     pub portrait_hz: f64,
     /// RMS of the reconstructed road velocity in the wheel-hop band, m/s.
     pub hop_velocity_rms_mps: f64,
-}
-
-/// A fourth-order band pass: two Butterworth high passes and two low passes.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct BandPass([Biquad; 4]);
-
-impl BandPass {
-    fn new([lo, hi]: [f64; 2], fs: f64) -> Self {
-        BandPass([
-            Biquad::high_pass(lo, fs),
-            Biquad::high_pass(lo, fs),
-            Biquad::low_pass(hi, fs),
-            Biquad::low_pass(hi, fs),
-        ])
-    }
-
-    fn step(&mut self, x: f64) -> f64 {
-        self.0.iter_mut().fold(x, |x, f| f.step(x))
-    }
-
-    fn clear(&mut self) {
-        for f in &mut self.0 {
-            f.clear();
-        }
-    }
 }
 
 /// Accumulates a window's sums from the observer's output, sample by sample.

@@ -27,6 +27,6 @@ mod detector;
 mod indicators;
 mod observer;
 
-pub use detector::{Uio, UioParams};
+pub use detector::{Uio, UioCorner, UioParams};
 pub use indicators::{Bands, IndicatorWindow, WindowIndicators};
 pub use observer::{ObserverModel, ObserverParams, RoadEstimate, RoadObserver};

@@ -2,13 +2,16 @@
 //! snapshot.
 #![allow(clippy::unwrap_used, missing_docs)]
 
-use itpms_uio::{Uio, UioParams};
+use itpms_uio::UioParams;
 
 #[test]
 fn random_input_is_safe() {
-    itpms_conformance::random_input_is_safe(|| Box::new(Uio::new().unwrap()), 64);
-    itpms_conformance::block_inputs_are_safe(|| Box::new(Uio::new().unwrap()), 128);
-    let mut d = Uio::new().unwrap();
+    itpms_conformance::random_input_is_safe(|| Box::new(UioParams::default().build().unwrap()), 64);
+    itpms_conformance::block_inputs_are_safe(
+        || Box::new(UioParams::default().build().unwrap()),
+        128,
+    );
+    let mut d = UioParams::default().build().unwrap();
     itpms_conformance::snapshot_round_trips(&mut d);
 }
 

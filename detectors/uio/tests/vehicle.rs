@@ -8,9 +8,9 @@ use itpms_sim::harness::road_input::{chassis_fault_free_suite, chassis_tyre_stif
 use itpms_sim::{Cycle, Fault, FaultKind, SimConfig, Simulator};
 use itpms_uio::{Uio, UioParams};
 
-fn drive(cfg: SimConfig) -> Uio {
+fn drive(cfg: SimConfig, params: UioParams) -> Uio {
     let mut sim = Simulator::new(cfg).unwrap();
-    let mut d = Uio::new().unwrap();
+    let mut d = params.build().unwrap();
     let ctx = VehicleContext::default();
     while let Some(tick) = sim.next_tick().unwrap() {
         d.update(&tick.sample, &ctx);
@@ -19,7 +19,8 @@ fn drive(cfg: SimConfig) -> Uio {
 }
 
 /// kt -30 % on the rear right at 900 s of the FMVSS 138 drive on a class D road: all three
-/// indicators of that corner fall, the vote decides on it alone.
+/// indicators of that corner fall, the vote decides on it alone, with the suspension
+/// deflection and without it.
 #[test]
 fn a_soft_tyre_moves_all_three_indicators() {
     let mut cfg = SimConfig::new(Cycle::Fmvss138, 1500.0, 41);
@@ -34,19 +35,26 @@ fn a_soft_tyre_moves_all_three_indicators() {
         at_s: 900.0,
         duration_s: 30.0,
     });
-    let d = drive(cfg);
-    let c = d.changes();
-    println!(
-        "changes since learning (compliance, ln band ratio, ln portrait rate): RR {:+.3?}, FL {:+.3?}; votes {:?}",
-        c.rr,
-        c.fl,
-        d.votes()
-    );
-    for (x, shift) in c.rr.iter().zip([0.06, 0.25, 0.05]) {
-        assert!(*x < -shift, "{x}");
+    for use_deflection in [true, false] {
+        let params = UioParams {
+            use_deflection,
+            ..UioParams::default()
+        };
+        let d = drive(cfg.clone(), params);
+        assert_eq!(d.corners().rr.uses_deflection(), use_deflection);
+        let c = d.changes();
+        println!(
+            "deflection used: {use_deflection}; changes since learning (compliance, ln band ratio, ln portrait rate): RR {:+.3?}, FL {:+.3?}; votes {:?}",
+            c.rr,
+            c.fl,
+            d.votes()
+        );
+        for (x, shift) in c.rr.iter().zip([0.06, 0.25, 0.05]) {
+            assert!(*x < -shift, "{x}");
+        }
+        assert_eq!(d.alarm(), WheelSet::EMPTY.with(Wheel::RR));
+        assert_eq!(d.votes().rr, 3);
     }
-    assert_eq!(d.alarm(), WheelSet::EMPTY.with(Wheel::RR));
-    assert_eq!(d.votes().rr, 3);
 }
 
 /// Acceptance: kt -30 % on one corner within 10 min in at least 90 % of runs on class B-D
