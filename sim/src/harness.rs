@@ -172,6 +172,20 @@ pub mod road_input {
     /// Detection limit after the loss, s.
     pub const LIMIT_S: f64 = 600.0;
 
+    /// A corner off the simulated car's, for configuring a model-based detector wrongly:
+    /// spring +20 %, damper -20 %, tyre -10 %, both masses +15 % (a vehicle line's spread
+    /// and a configuration taken from a sister model).
+    pub fn corner_off_the_car() -> itpms_core::model::QuarterCarParams {
+        let n = itpms_core::model::QuarterCarParams::default();
+        itpms_core::model::QuarterCarParams {
+            ms_kg: n.ms_kg * 1.15,
+            mus_kg: n.mus_kg * 1.15,
+            ks_n_per_m: n.ks_n_per_m * 1.2,
+            bs_ns_per_m: n.bs_ns_per_m * 0.8,
+            kt_n_per_m: n.kt_n_per_m * 0.9,
+        }
+    }
+
     /// `cfg` with the road-preview sensor fitted.
     pub fn with_road_input(mut cfg: SimConfig) -> SimConfig {
         cfg.vehicle.sensors.road_preview = true;
