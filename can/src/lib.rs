@@ -1,0 +1,35 @@
+//! # itpms-can
+//!
+//! Recorded drives into itpms the way the vehicle maker's own tools read them: a DBC file
+//! (parsed by `can-dbc`) says where each signal sits in its message ([`Database`]: Intel and
+//! Motorola byte order, signed, unsigned and IEEE float, any start bit and length up to 64,
+//! factor and offset, multiplexing, extended identifiers); [`FrameReader`] streams candump
+//! and Vector ASC logs line by line in constant memory, reporting malformed lines with their
+//! number; a [`SignalMap`] names the message and signal of each `VehicleSample` field and
+//! its unit, and [`SampleBuilder`] turns decoded frames into samples in SI units, with every
+//! signal not refreshed within its timeout invalid.
+//!
+//! ```
+//! use itpms_can::{Database, parse_candump};
+//! let db = Database::parse(r#"
+//! BO_ 170 WHEEL_SPEEDS: 8 XXX
+//!  SG_ WHEEL_SPEED_FR : 7|16@0+ (0.01,-67.67) [0|250] "km/h" XXX
+//! "#)?;
+//! let frame = parse_candump("(0.01) can0 0AA#2B3C000000000000").unwrap().unwrap();
+//! let m = db.message(frame.id, frame.extended).unwrap();
+//! let fr = m.signals[0].decode(frame.payload()).unwrap();
+//! assert!((fr - (0x2B3C as f64 * 0.01 - 67.67)).abs() < 1e-9);
+//! # Ok::<(), itpms_can::CanError>(())
+//! ```
+
+mod dbc;
+mod decode;
+mod error;
+mod log;
+
+pub use dbc::{ByteOrder, Database, MessageDef, Multiplex, RawType, SignalDef, frame_key};
+pub use decode::Decoded;
+pub use error::CanError;
+pub use log::{
+    AscState, Frame, FrameReader, LogFormat, ReadStats, parse_asc, parse_candump, write_candump,
+};
