@@ -26,6 +26,7 @@ mod dbc;
 mod decode;
 mod error;
 mod log;
+mod map;
 
 pub use dbc::{ByteOrder, Database, MessageDef, Multiplex, RawType, SignalDef, frame_key};
 pub use decode::Decoded;
@@ -33,3 +34,4 @@ pub use error::CanError;
 pub use log::{
     AscState, Frame, FrameReader, LogFormat, ReadStats, parse_asc, parse_candump, write_candump,
 };
+pub use map::{BuildStats, FIELDS, FieldSource, SampleBuilder, SignalMap};
