@@ -7,7 +7,8 @@
 //! and Vector ASC logs line by line in constant memory, reporting malformed lines with their
 //! number; a [`SignalMap`] names the message and signal of each `VehicleSample` field and
 //! its unit, and [`SampleBuilder`] turns decoded frames into samples in SI units, with every
-//! signal not refreshed within its timeout invalid.
+//! signal not refreshed within its timeout invalid. [`SimCsvReader`] reads the CSV that
+//! `itpms simulate` writes back as samples.
 //!
 //! ```
 //! use itpms_can::{Database, parse_candump};
@@ -27,6 +28,7 @@ mod decode;
 mod error;
 mod log;
 mod map;
+mod sim_csv;
 
 pub use dbc::{ByteOrder, Database, MessageDef, Multiplex, RawType, SignalDef, frame_key};
 pub use decode::Decoded;
@@ -35,3 +37,4 @@ pub use log::{
     AscState, Frame, FrameReader, LogFormat, ReadStats, parse_asc, parse_candump, write_candump,
 };
 pub use map::{BuildStats, FIELDS, FieldSource, SampleBuilder, SignalMap};
+pub use sim_csv::SimCsvReader;

@@ -568,16 +568,17 @@ fn within(v: f64, (lo, hi): (f64, f64)) -> bool {
 }
 
 /// A gear number: -1 reverse, 0 neutral, -2 park, 1.. forward.
-fn gear_of(value: Signal<f64>) -> Signal<Gear> {
+pub(crate) fn gear_of(value: Signal<f64>) -> Signal<Gear> {
     match value {
         Signal::Absent => Signal::Absent,
         Signal::Invalid => Signal::Invalid,
-        Signal::Valid(v) => match v.round() {
-            x if x == -2.0 => Signal::Valid(Gear::Park),
-            x if x == -1.0 => Signal::Valid(Gear::Reverse),
-            x if x == 0.0 => Signal::Valid(Gear::Neutral),
-            x if (1.0..=20.0).contains(&x) => Signal::Valid(Gear::Forward(x as u8)),
+        Signal::Valid(v) if v.is_finite() => match v.round() as i64 {
+            -2 => Signal::Valid(Gear::Park),
+            -1 => Signal::Valid(Gear::Reverse),
+            0 => Signal::Valid(Gear::Neutral),
+            n @ 1..=20 => Signal::Valid(Gear::Forward(n as u8)),
             _ => Signal::Invalid,
         },
+        Signal::Valid(_) => Signal::Invalid,
     }
 }

@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod can_cmd;
 mod drive;
 mod evaluate_cmd;
 mod identify_cmd;
@@ -39,6 +40,12 @@ enum Command {
     /// acceleration (batch least squares and instrumental variables), with the physical
     /// parameters it implies and the fit.
     Identify(identify_cmd::IdentifyArgs),
+    /// Decode a CAN log (candump or Vector ASC) with a DBC file: one line, or one JSON
+    /// object, per frame of a message the DBC knows.
+    Decode(can_cmd::DecodeArgs),
+    /// Run the supervisor over a recorded drive (a CAN log with its DBC and signal map, or
+    /// the CSV `itpms simulate` writes): one line per diagnosis change and a summary.
+    Replay(can_cmd::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -72,6 +79,8 @@ fn main() -> ExitCode {
         Command::Regulation(args) => regulation_cmd::run(args),
         Command::Evaluate(args) => evaluate_cmd::run(args),
         Command::Identify(args) => identify_cmd::run(args),
+        Command::Decode(args) => can_cmd::decode(args),
+        Command::Replay(args) => can_cmd::replay(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

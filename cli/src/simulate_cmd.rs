@@ -58,6 +58,16 @@ pub struct SimulateArgs {
     /// Print the default vehicle file (every parameter) and exit.
     #[arg(long)]
     pub vehicle_template: bool,
+    /// Output format: the simulator's CSV, or a candump log of the bus through --dbc and
+    /// --map.
+    #[arg(long, value_name = "csv|candump", default_value = "csv")]
+    pub format: String,
+    /// The DBC file of the candump log.
+    #[arg(long, value_name = "FILE.dbc")]
+    pub dbc: Option<PathBuf>,
+    /// The signal map of the candump log (which message and signal carries each field).
+    #[arg(long, value_name = "FILE.toml")]
+    pub map: Option<PathBuf>,
 }
 
 const SIMULATE_HELP: &str = "\
@@ -89,6 +99,9 @@ Faults and events (SPEC; times in s, min or h; `/D` is a ramp or a duration):
                                noise, nan, bias
 Example: itpms simulate --cycle mixed --duration-s 1800 --seed 3 \\
            --fault puncture:fl:-20%@600s/60s --out drive.csv";
+
+/// The candump time of the drive's start, s since the epoch.
+const CANDUMP_EPOCH_S: f64 = 1_767_225_600.0;
 
 /// Runs `itpms simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), String> {
@@ -143,14 +156,44 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         road_class,
     })
     .map_err(|e| e.to_string())?;
+    let encoder = match args.format.as_str() {
+        "csv" => None,
+        "candump" => {
+            let (Some(dbc), Some(map)) = (&args.dbc, &args.map) else {
+                return Err("--format candump needs --dbc FILE.dbc and --map FILE.toml".into());
+            };
+            let db = itpms_can::Database::from_file(dbc).map_err(|e| e.to_string())?;
+            let map = itpms_can::SignalMap::from_file(map)
+                .map_err(|e| format!("{}: {e}", map.display()))?;
+            Some(itpms_can::SampleBuilder::new(db, &map).map_err(|e| e.to_string())?)
+        }
+        other => return Err(format!("--format {other}: not csv or candump")),
+    };
     let file = File::create(&out_path)
         .map_err(|e| format!("cannot create {}: {e}", out_path.display()))?;
     let mut out = BufWriter::new(file);
     let io = |e: std::io::Error| format!("cannot write {}: {e}", out_path.display());
-    itpms_sim::csv::write_header(&mut out).map_err(io)?;
+    if encoder.is_none() {
+        itpms_sim::csv::write_header(&mut out).map_err(io)?;
+    }
+    let mut frames = Vec::new();
     let mut rows = 0u64;
     while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
-        itpms_sim::csv::write_row(&mut out, &tick).map_err(io)?;
+        match &encoder {
+            None => itpms_sim::csv::write_row(&mut out, &tick).map_err(io)?,
+            Some(enc) => {
+                // Logged as candump does: seconds since the epoch (the drive starts at
+                // 2026-01-01 00:00 UTC).
+                enc.encode(
+                    &tick.sample,
+                    CANDUMP_EPOCH_S + tick.sample.time_s,
+                    &mut frames,
+                );
+                for f in &frames {
+                    itpms_can::write_candump(&mut out, "can0", f).map_err(io)?;
+                }
+            }
+        }
         if let Some((w, path)) = &mut high_rate {
             high_rate_rows(w, &tick.sample)
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;

@@ -4,7 +4,8 @@
 //! `time_s`, `wheel_speed_{fl,fr,rl,rr}_radps`, `steering_wheel_angle_rad`,
 //! `yaw_rate_radps`, `accel_lat_mps2`, `accel_long_mps2`, `vehicle_speed_mps`,
 //! `gps_speed_mps` (only in ticks that carry a new fix), `brake_active`, `abs_active`,
-//! `esc_active` (0/1), `chassis_accel_{w}_mps2` (the latest 500 Hz sample),
+//! `esc_active` (0/1), `gear` (-2 park, -1 reverse, 0 neutral, 1.. forward), `door_open`
+//! (0/1), `ambient_temperature_k`, `chassis_accel_{w}_mps2` (the latest 500 Hz sample),
 //! `suspension_deflection_{w}_m`, `road_height_{w}_m` (the road under each wheel, from the
 //! simulation: what a road-preview sensor or a test rig would record), `road_class`, then
 //! ground truth: `truth_pressure_{w}_kpa` (warm gauge), `truth_load_kg` (load added since the
@@ -13,7 +14,7 @@
 
 use std::io::{self, Write};
 
-use itpms_core::{Signal, Wheel};
+use itpms_core::{Gear, Signal, Wheel};
 
 use crate::sim::Tick;
 
@@ -36,6 +37,9 @@ fn columns() -> Vec<String> {
         "brake_active",
         "abs_active",
         "esc_active",
+        "gear",
+        "door_open",
+        "ambient_temperature_k",
     ] {
         c.push(n.into());
     }
@@ -71,6 +75,16 @@ fn flag(out: &mut impl Write, s: Signal<bool>) -> io::Result<()> {
     }
 }
 
+/// The CSV's number of a gear: -2 park, -1 reverse, 0 neutral, 1.. forward.
+pub fn gear_number(g: Gear) -> i32 {
+    match g {
+        Gear::Park => -2,
+        Gear::Reverse => -1,
+        Gear::Neutral => 0,
+        Gear::Forward(n) => i32::from(n),
+    }
+}
+
 /// Writes one tick as a row.
 pub fn write_row(out: &mut impl Write, tick: &Tick<'_>) -> io::Result<()> {
     let s = &tick.sample;
@@ -92,6 +106,12 @@ pub fn write_row(out: &mut impl Write, tick: &Tick<'_>) -> io::Result<()> {
     for sig in [s.brake_active, s.abs_active, s.esc_active] {
         flag(out, sig)?;
     }
+    match s.gear.get() {
+        Some(g) => write!(out, ",{}", gear_number(g))?,
+        None => write!(out, ",")?,
+    }
+    flag(out, s.door_open)?;
+    cell(out, s.ambient_temperature_k)?;
     for w in Wheel::ALL {
         cell(out, s.chassis_accel_mps2[w])?;
     }
@@ -133,7 +153,7 @@ mod tests {
         let text = String::from_utf8(buf).unwrap();
         let mut lines = text.lines();
         let n = lines.next().unwrap().split(',').count();
-        assert_eq!(n, 1 + 4 + 9 + 12 + 1 + 4 + 2 + 4 + 2);
+        assert_eq!(n, 1 + 4 + 12 + 12 + 1 + 4 + 2 + 4 + 2);
         let mut rows = 0;
         for l in lines {
             assert_eq!(l.split(',').count(), n, "{l}");

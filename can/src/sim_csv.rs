@@ -1,0 +1,183 @@
+//! The CSV that `itpms simulate` writes, read back as samples (the bus columns only; the
+//! ground truth is left out), streaming line by line.
+
+use std::io::BufRead;
+
+use itpms_core::{Signal, VehicleSample, Wheel};
+
+use crate::error::CanError;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Column {
+    Time,
+    WheelSpeed(Wheel),
+    Steering,
+    YawRate,
+    AccelLat,
+    AccelLong,
+    VehicleSpeed,
+    Gps,
+    Brake,
+    Abs,
+    Esc,
+    Gear,
+    Door,
+    Ambient,
+    ChassisAccel(Wheel),
+    Deflection(Wheel),
+    Other,
+}
+
+fn column(name: &str) -> Column {
+    for w in Wheel::ALL {
+        if name == format!("wheel_speed_{w}_radps") {
+            return Column::WheelSpeed(w);
+        }
+        if name == format!("chassis_accel_{w}_mps2") {
+            return Column::ChassisAccel(w);
+        }
+        if name == format!("suspension_deflection_{w}_m") {
+            return Column::Deflection(w);
+        }
+    }
+    match name {
+        "time_s" => Column::Time,
+        "steering_wheel_angle_rad" => Column::Steering,
+        "yaw_rate_radps" => Column::YawRate,
+        "accel_lat_mps2" => Column::AccelLat,
+        "accel_long_mps2" => Column::AccelLong,
+        "vehicle_speed_mps" => Column::VehicleSpeed,
+        "gps_speed_mps" => Column::Gps,
+        "brake_active" => Column::Brake,
+        "abs_active" => Column::Abs,
+        "esc_active" => Column::Esc,
+        "gear" => Column::Gear,
+        "door_open" => Column::Door,
+        "ambient_temperature_k" => Column::Ambient,
+        _ => Column::Other,
+    }
+}
+
+/// Reads samples from a simulator CSV. An empty cell is an invalid signal (for the GPS speed,
+/// no new fix: absent); a row that is not numbers is reported with its line number.
+pub struct SimCsvReader<R> {
+    input: R,
+    columns: Vec<Column>,
+    line: String,
+    line_no: u64,
+    strict: bool,
+}
+
+impl<R: BufRead> SimCsvReader<R> {
+    /// Reads the header; an error if it has no `time_s` or no wheel-speed column.
+    pub fn new(mut input: R, strict: bool) -> Result<Self, CanError> {
+        let mut line = String::new();
+        input.read_line(&mut line).map_err(|e| CanError::Io {
+            path: "csv".into(),
+            message: e.to_string(),
+        })?;
+        let columns: Vec<Column> = line.trim().split(',').map(column).collect();
+        if !columns.contains(&Column::Time)
+            || !columns.iter().any(|c| matches!(c, Column::WheelSpeed(_)))
+        {
+            return Err(CanError::Line {
+                line: 1,
+                message: "not a simulator CSV (no time_s or wheel_speed_*_radps column)".into(),
+            });
+        }
+        Ok(SimCsvReader {
+            input,
+            columns,
+            line,
+            line_no: 1,
+            strict,
+        })
+    }
+
+    /// The next sample (`Ok(None)` at the end); bad rows go to `on_error` and are skipped,
+    /// or end the reading in strict mode.
+    pub fn next_sample(
+        &mut self,
+        mut on_error: impl FnMut(&CanError),
+    ) -> Result<Option<VehicleSample<'static>>, CanError> {
+        loop {
+            self.line.clear();
+            let n = self
+                .input
+                .read_line(&mut self.line)
+                .map_err(|e| CanError::Io {
+                    path: "csv".into(),
+                    message: e.to_string(),
+                })?;
+            if n == 0 {
+                return Ok(None);
+            }
+            self.line_no += 1;
+            if self.line.trim().is_empty() {
+                continue;
+            }
+            match self.parse_row() {
+                Ok(s) => return Ok(Some(s)),
+                Err(message) => {
+                    let e = CanError::Line {
+                        line: self.line_no,
+                        message,
+                    };
+                    if self.strict {
+                        return Err(e);
+                    }
+                    on_error(&e);
+                }
+            }
+        }
+    }
+
+    fn parse_row(&self) -> Result<VehicleSample<'static>, String> {
+        let mut s = VehicleSample::default();
+        let mut cells = 0;
+        let mut time = None;
+        for (c, text) in self.columns.iter().zip(self.line.trim_end().split(',')) {
+            cells += 1;
+            if *c == Column::Other {
+                continue;
+            }
+            let value = if text.is_empty() {
+                None
+            } else {
+                Some(
+                    text.parse::<f64>()
+                        .map_err(|_| format!("cell `{text}` is not a number"))?,
+                )
+            };
+            let sig = value.map_or(Signal::Invalid, Signal::checked);
+            let flag = value.map_or(Signal::Invalid, |v| Signal::Valid(v != 0.0));
+            match *c {
+                Column::Time => time = value,
+                Column::WheelSpeed(w) => s.wheel_speed_radps[w] = sig,
+                Column::Steering => s.steering_wheel_angle_rad = sig,
+                Column::YawRate => s.yaw_rate_radps = sig,
+                Column::AccelLat => s.accel_lat_mps2 = sig,
+                Column::AccelLong => s.accel_long_mps2 = sig,
+                Column::VehicleSpeed => s.vehicle_speed_mps = sig,
+                Column::Gps => s.gps_speed_mps = value.map_or(Signal::Absent, Signal::checked),
+                Column::Brake => s.brake_active = flag,
+                Column::Abs => s.abs_active = flag,
+                Column::Esc => s.esc_active = flag,
+                Column::Door => s.door_open = flag,
+                Column::Ambient => s.ambient_temperature_k = sig,
+                Column::Gear => s.gear = crate::map::gear_of(sig),
+                Column::ChassisAccel(w) => s.chassis_accel_mps2[w] = sig,
+                Column::Deflection(w) => s.suspension_deflection_m[w] = sig,
+                Column::Other => {}
+            }
+        }
+        if cells != self.columns.len() {
+            return Err(format!(
+                "{cells} cells where the header has {}",
+                self.columns.len()
+            ));
+        }
+        s.time_s = time.ok_or("no time")?;
+        Ok(s)
+    }
+}
