@@ -29,6 +29,7 @@ mod error;
 mod log;
 mod map;
 mod sim_csv;
+mod synthetic;
 
 pub use dbc::{ByteOrder, Database, MessageDef, Multiplex, RawType, SignalDef, frame_key};
 pub use decode::Decoded;
@@ -38,3 +39,4 @@ pub use log::{
 };
 pub use map::{BuildStats, FIELDS, FieldSource, SampleBuilder, SignalMap};
 pub use sim_csv::SimCsvReader;
+pub use synthetic::{SyntheticLog, synthetic_candump};
