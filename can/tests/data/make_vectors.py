@@ -1,7 +1,8 @@
 """Test vectors for itpms-can's decoder, made by an independent tool (cantools).
 
-For each message of interest: random raw payloads (and, for real DBCs, random physical
-values encoded by cantools), decoded by cantools; written to vectors.json as
+For each message of interest: frames that cantools encoded from random physical values
+within each signal's range (every other frame of the real DBCs' messages) and random raw
+payloads, decoded by cantools; written to vectors.json as
 {"dbc", "message", "id", "extended", "data": hex, "signals": {name: value}}.
 
     pip install cantools opendbc
@@ -37,6 +38,14 @@ for dbc_name, messages in CASES:
                 # Finite floats only: random bits may be NaN.
                 data = m.encode({"Single": random.uniform(-1e6, 1e6),
                                  "SingleBig": random.uniform(-1e3, 1e3)})
+            elif dbc_name != "synthetic.dbc" and k % 2 == 0:
+                # Physical values within each signal's range, encoded by cantools.
+                values = {}
+                for sig in m.signals:
+                    lo = sig.minimum if sig.minimum is not None else 0.0
+                    hi = sig.maximum if sig.maximum is not None and sig.maximum > lo else lo + 100.0
+                    values[sig.name] = random.uniform(lo, hi)
+                data = m.encode(values, strict=False)
             elif name == "Muxed":
                 page = k % 2
                 raw = bytearray(random.getrandbits(8) for _ in range(m.length))
