@@ -41,6 +41,27 @@ pub struct ShiftParams {
 }
 
 impl ShiftParams {
+    /// A test for a fall of `[tolerance, shift]`, learned over `learn_blocks` after
+    /// `settle_blocks`, with a standard-deviation floor of 1e-3 and clipping at three design
+    /// shifts (the settings the window-indicator detectors share).
+    pub fn falling(
+        settle_blocks: u32,
+        learn_blocks: u32,
+        [tolerance, shift]: [f64; 2],
+        cusum_threshold: f64,
+    ) -> Self {
+        ShiftParams {
+            settle_blocks,
+            learn_blocks,
+            tolerance,
+            shift,
+            sd_floor: 1e-3,
+            clip_shifts: 3.0,
+            cusum_threshold,
+            direction: Direction::Fall,
+        }
+    }
+
     /// Checks the settings, naming the field in the error.
     pub fn check(&self) -> Result<(), Error> {
         Error::check_range("settle_blocks", f64::from(self.settle_blocks), 0.0, 1e6)?;

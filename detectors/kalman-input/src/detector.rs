@@ -3,8 +3,8 @@
 //! and tested for a fall.
 
 use itpms_core::{
-    BandPass, CornerData, CornerIndicators, Direction, Error, FeedParams, IndicatorDetector,
-    IndicatorTests, Magnitude, ShiftParams, VehicleSample,
+    BandPass, CornerData, CornerIndicators, Error, FeedParams, IndicatorDetector, IndicatorTests,
+    Magnitude, ShiftParams, VehicleSample,
 };
 use serde::{Deserialize, Serialize};
 
@@ -67,15 +67,13 @@ impl KalmanInputParams {
         Error::check_range("hop_band_hz", lo, 0.5, 200.0)?;
         Error::check_range("hop_band_hz", hi, lo * 1.1, 200.0)?;
         Error::check_range("min_accel_rms_mps2", self.min_accel_rms_mps2, 0.0, 100.0)?;
-        let test = |[tolerance, shift]: [f64; 2]| ShiftParams {
-            settle_blocks: self.settle_windows,
-            learn_blocks: self.learn_windows,
-            tolerance,
-            shift,
-            sd_floor: 1e-3,
-            clip_shifts: 3.0,
-            cusum_threshold: self.cusum_threshold,
-            direction: Direction::Fall,
+        let test = |band: [f64; 2]| {
+            ShiftParams::falling(
+                self.settle_windows,
+                self.learn_windows,
+                band,
+                self.cusum_threshold,
+            )
         };
         let corner = KalmanCorner::new(&self, DEFAULT_RATE_HZ)?;
         IndicatorDetector::new(

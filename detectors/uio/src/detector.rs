@@ -2,7 +2,7 @@
 //! the reconstruction and their two-of-three vote.
 
 use itpms_core::{
-    CornerData, CornerIndicators, Direction, Error, FeedParams, IndicatorDetector, IndicatorTests,
+    CornerData, CornerIndicators, Error, FeedParams, IndicatorDetector, IndicatorTests,
     ShiftParams, VehicleSample,
 };
 use serde::{Deserialize, Serialize};
@@ -91,15 +91,13 @@ impl UioParams {
 
     /// The three tests' settings.
     pub fn tests(&self) -> [ShiftParams; 3] {
-        [self.compliance, self.band_ratio, self.portrait].map(|[tolerance, shift]| ShiftParams {
-            settle_blocks: self.settle_windows,
-            learn_blocks: self.learn_windows,
-            tolerance,
-            shift,
-            sd_floor: 1e-3,
-            clip_shifts: 3.0,
-            cusum_threshold: self.cusum_threshold,
-            direction: Direction::Fall,
+        [self.compliance, self.band_ratio, self.portrait].map(|band| {
+            ShiftParams::falling(
+                self.settle_windows,
+                self.learn_windows,
+                band,
+                self.cusum_threshold,
+            )
         })
     }
 
