@@ -155,7 +155,8 @@ pub fn fault_free_hours() -> Vec<SimConfig> {
 
 /// The road-input acceptance suite of the model-based detectors: the default car with its
 /// road-preview sensor, a tyre losing 30 % of its vertical stiffness on one corner
-/// ([`TYRE_STIFFNESS_LOSS_AT_S`], over [`TYRE_STIFFNESS_LOSS_RAMP_S`]) on urban, rough, mountain
+/// ([`road_input::TYRE_STIFFNESS_LOSS_AT_S`], over [`road_input::TYRE_STIFFNESS_LOSS_RAMP_S`])
+/// on urban, rough, mountain
 /// and winter roads (classes B-D), each corner in turn.
 pub mod road_input {
     use itpms_core::{Wheel, WheelSet};
