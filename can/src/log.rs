@@ -244,6 +244,34 @@ pub fn parse_asc(line: &str, state: &mut AscState) -> Result<Option<Frame>, Stri
     Ok(Some(frame))
 }
 
+/// Reads the next line of `input` into `line` (cleared first); `false` at the end.
+pub(crate) fn next_line(input: &mut impl BufRead, line: &mut String) -> Result<bool, CanError> {
+    line.clear();
+    let n = input.read_line(line).map_err(|e| CanError::Io {
+        path: "log".into(),
+        message: e.to_string(),
+    })?;
+    Ok(n > 0)
+}
+
+/// A malformed line `number`: the error in strict mode, else reported to `on_error`.
+pub(crate) fn malformed(
+    strict: bool,
+    number: u64,
+    message: String,
+    on_error: &mut impl FnMut(&CanError),
+) -> Result<(), CanError> {
+    let e = CanError::Line {
+        line: number,
+        message,
+    };
+    if strict {
+        return Err(e);
+    }
+    on_error(&e);
+    Ok(())
+}
+
 /// What a [`FrameReader`] has seen.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct ReadStats {
@@ -293,15 +321,7 @@ impl<R: BufRead> FrameReader<R> {
         mut on_error: impl FnMut(&CanError),
     ) -> Result<Option<Frame>, CanError> {
         loop {
-            self.line.clear();
-            let n = self
-                .input
-                .read_line(&mut self.line)
-                .map_err(|e| CanError::Io {
-                    path: "log".into(),
-                    message: e.to_string(),
-                })?;
-            if n == 0 {
+            if !next_line(&mut self.input, &mut self.line)? {
                 return Ok(None);
             }
             self.stats.lines += 1;
@@ -322,14 +342,7 @@ impl<R: BufRead> FrameReader<R> {
                 Ok(None) => {}
                 Err(message) => {
                     self.stats.malformed += 1;
-                    let e = CanError::Line {
-                        line: self.stats.lines,
-                        message,
-                    };
-                    if self.strict {
-                        return Err(e);
-                    }
-                    on_error(&e);
+                    malformed(self.strict, self.stats.lines, message, &mut on_error)?;
                 }
             }
         }

@@ -219,64 +219,38 @@ fn to_si(quantity: Quantity, unit: &str, radius: Option<f64>) -> Option<(f64, f6
 }
 
 #[derive(Clone, Debug, PartialEq)]
-pub(crate) struct Field {
+struct Field {
     target: Target,
     quantity: Quantity,
-    pub(crate) signal: usize,
-    pub(crate) factor: f64,
-    pub(crate) offset: f64,
+    signal: usize,
+    factor: f64,
+    offset: f64,
     range: Option<(f64, f64)>,
     timeout_s: f64,
 }
 
 impl Field {
-    /// The field's value in `sample` (SI), `None` when absent or invalid.
-    pub(crate) fn value_in(&self, sample: &VehicleSample<'_>) -> Option<f64> {
-        let flag = |s: Signal<bool>| s.get().map(|b| if b { 1.0 } else { 0.0 });
+    /// The field's signal in `sample`, as a number (SI; flags 0 or 1, gears as
+    /// [`Gear::number`]).
+    fn signal_in(&self, sample: &VehicleSample<'_>) -> Signal<f64> {
+        let flag = |s: Signal<bool>| s.map(|b| if b { 1.0 } else { 0.0 });
         match self.target {
-            Target::WheelSpeed(w) => sample.wheel_speed_radps[w].finite(),
-            Target::Steering => sample.steering_wheel_angle_rad.finite(),
-            Target::YawRate => sample.yaw_rate_radps.finite(),
-            Target::AccelLat => sample.accel_lat_mps2.finite(),
-            Target::AccelLong => sample.accel_long_mps2.finite(),
-            Target::VehicleSpeed => sample.vehicle_speed_mps.finite(),
+            Target::WheelSpeed(w) => sample.wheel_speed_radps[w],
+            Target::Steering => sample.steering_wheel_angle_rad,
+            Target::YawRate => sample.yaw_rate_radps,
+            Target::AccelLat => sample.accel_lat_mps2,
+            Target::AccelLong => sample.accel_long_mps2,
+            Target::VehicleSpeed => sample.vehicle_speed_mps,
             Target::Brake => flag(sample.brake_active),
             Target::Abs => flag(sample.abs_active),
             Target::Esc => flag(sample.esc_active),
             Target::Door => flag(sample.door_open),
-            Target::Gear => sample.gear.get().map(|g| match g {
-                Gear::Park => -2.0,
-                Gear::Reverse => -1.0,
-                Gear::Neutral => 0.0,
-                Gear::Forward(n) => f64::from(n),
-            }),
-            Target::Gps => sample.gps_speed_mps.finite(),
-            Target::Ambient => sample.ambient_temperature_k.finite(),
-            Target::ChassisAccel(w) => sample.chassis_accel_mps2[w].finite(),
-            Target::Deflection(w) => sample.suspension_deflection_m[w].finite(),
-            Target::RoadInput(w) => sample.road_input_m[w].finite(),
-        }
-    }
-
-    /// Whether the sample has the field at all (valid or invalid).
-    pub(crate) fn present_in(&self, sample: &VehicleSample<'_>) -> bool {
-        match self.target {
-            Target::WheelSpeed(w) => sample.wheel_speed_radps[w].is_present(),
-            Target::Steering => sample.steering_wheel_angle_rad.is_present(),
-            Target::YawRate => sample.yaw_rate_radps.is_present(),
-            Target::AccelLat => sample.accel_lat_mps2.is_present(),
-            Target::AccelLong => sample.accel_long_mps2.is_present(),
-            Target::VehicleSpeed => sample.vehicle_speed_mps.is_present(),
-            Target::Brake => sample.brake_active.is_present(),
-            Target::Abs => sample.abs_active.is_present(),
-            Target::Esc => sample.esc_active.is_present(),
-            Target::Door => sample.door_open.is_present(),
-            Target::Gear => sample.gear.is_present(),
-            Target::Gps => sample.gps_speed_mps.is_present(),
-            Target::Ambient => sample.ambient_temperature_k.is_present(),
-            Target::ChassisAccel(w) => sample.chassis_accel_mps2[w].is_present(),
-            Target::Deflection(w) => sample.suspension_deflection_m[w].is_present(),
-            Target::RoadInput(w) => sample.road_input_m[w].is_present(),
+            Target::Gear => sample.gear.map(|g| f64::from(g.number())),
+            Target::Gps => sample.gps_speed_mps,
+            Target::Ambient => sample.ambient_temperature_k,
+            Target::ChassisAccel(w) => sample.chassis_accel_mps2[w],
+            Target::Deflection(w) => sample.suspension_deflection_m[w],
+            Target::RoadInput(w) => sample.road_input_m[w],
         }
     }
 }
@@ -451,14 +425,15 @@ impl SampleBuilder {
             };
             let mut any = false;
             for f in route.iter().filter_map(|&fi| self.fields.get(fi)) {
-                if !f.present_in(sample) {
+                let signal = f.signal_in(sample);
+                if !signal.is_present() {
                     continue;
                 }
                 any = true;
                 let Some(s) = m.signals.get(f.signal) else {
                     continue;
                 };
-                let raw = match f.value_in(sample) {
+                let raw = match signal.finite() {
                     Some(v) => s.raw_of((v - f.offset) / f.factor),
                     None => u64::MAX >> (64 - s.size),
                 };
@@ -532,12 +507,7 @@ impl SampleBuilder {
                 Some(l) if !l.valid || t - l.time_s > f.timeout_s => Signal::Invalid,
                 Some(l) => Signal::Valid(l.value),
             };
-            let flag = value.get().map(|v| v != 0.0);
-            let flag = match value {
-                Signal::Absent => Signal::Absent,
-                Signal::Invalid => Signal::Invalid,
-                Signal::Valid(_) => flag.map_or(Signal::Invalid, Signal::Valid),
-            };
+            let flag = value.map(|v| v != 0.0);
             match f.target {
                 Target::WheelSpeed(w) => s.wheel_speed_radps[w] = value,
                 Target::Steering => s.steering_wheel_angle_rad = value,
@@ -549,7 +519,7 @@ impl SampleBuilder {
                 Target::Abs => s.abs_active = flag,
                 Target::Esc => s.esc_active = flag,
                 Target::Door => s.door_open = flag,
-                Target::Gear => s.gear = gear_of(value),
+                Target::Gear => s.gear = value.and_then(Gear::from_number),
                 Target::Gps => s.gps_speed_mps = value,
                 Target::Ambient => s.ambient_temperature_k = value,
                 Target::ChassisAccel(w) => s.chassis_accel_mps2[w] = value,
@@ -565,20 +535,4 @@ impl SampleBuilder {
 fn within(v: f64, (lo, hi): (f64, f64)) -> bool {
     let margin = 1e-9 * lo.abs().max(hi.abs()).max(1.0);
     v >= lo - margin && v <= hi + margin
-}
-
-/// A gear number: -1 reverse, 0 neutral, -2 park, 1.. forward.
-pub(crate) fn gear_of(value: Signal<f64>) -> Signal<Gear> {
-    match value {
-        Signal::Absent => Signal::Absent,
-        Signal::Invalid => Signal::Invalid,
-        Signal::Valid(v) if v.is_finite() => match v.round() as i64 {
-            -2 => Signal::Valid(Gear::Park),
-            -1 => Signal::Valid(Gear::Reverse),
-            0 => Signal::Valid(Gear::Neutral),
-            n @ 1..=20 => Signal::Valid(Gear::Forward(n as u8)),
-            _ => Signal::Invalid,
-        },
-        Signal::Valid(_) => Signal::Invalid,
-    }
 }

@@ -3,9 +3,10 @@
 
 use std::io::BufRead;
 
-use itpms_core::{Signal, VehicleSample, Wheel};
+use itpms_core::{Gear, Signal, VehicleSample, Wheel};
 
 use crate::error::CanError;
+use crate::log::{malformed, next_line};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Column {
@@ -101,15 +102,7 @@ impl<R: BufRead> SimCsvReader<R> {
         mut on_error: impl FnMut(&CanError),
     ) -> Result<Option<VehicleSample<'static>>, CanError> {
         loop {
-            self.line.clear();
-            let n = self
-                .input
-                .read_line(&mut self.line)
-                .map_err(|e| CanError::Io {
-                    path: "csv".into(),
-                    message: e.to_string(),
-                })?;
-            if n == 0 {
+            if !next_line(&mut self.input, &mut self.line)? {
                 return Ok(None);
             }
             self.line_no += 1;
@@ -118,16 +111,7 @@ impl<R: BufRead> SimCsvReader<R> {
             }
             match self.parse_row() {
                 Ok(s) => return Ok(Some(s)),
-                Err(message) => {
-                    let e = CanError::Line {
-                        line: self.line_no,
-                        message,
-                    };
-                    if self.strict {
-                        return Err(e);
-                    }
-                    on_error(&e);
-                }
+                Err(message) => malformed(self.strict, self.line_no, message, &mut on_error)?,
             }
         }
     }
@@ -165,7 +149,7 @@ impl<R: BufRead> SimCsvReader<R> {
                 Column::Esc => s.esc_active = flag,
                 Column::Door => s.door_open = flag,
                 Column::Ambient => s.ambient_temperature_k = sig,
-                Column::Gear => s.gear = crate::map::gear_of(sig),
+                Column::Gear => s.gear = sig.and_then(Gear::from_number),
                 Column::ChassisAccel(w) => s.chassis_accel_mps2[w] = sig,
                 Column::Deflection(w) => s.suspension_deflection_m[w] = sig,
                 Column::Other => {}

@@ -52,6 +52,40 @@ pub enum Gear {
     Forward(u8),
 }
 
+impl Gear {
+    /// The gear as buses and files carry it: -2 park, -1 reverse, 0 neutral, 1.. forward.
+    ///
+    /// ```
+    /// use itpms_core::Gear;
+    /// assert_eq!(Gear::Forward(3).number(), 3);
+    /// assert_eq!(Gear::from_number(Gear::Park.number() as f64), Some(Gear::Park));
+    /// assert_eq!(Gear::from_number(f64::NAN), None);
+    /// ```
+    pub const fn number(self) -> i32 {
+        match self {
+            Gear::Park => -2,
+            Gear::Reverse => -1,
+            Gear::Neutral => 0,
+            Gear::Forward(n) => n as i32,
+        }
+    }
+
+    /// The gear of a [`Gear::number`] (rounded); `None` for one that is no gear (not
+    /// finite, below -2, above 20).
+    pub fn from_number(x: f64) -> Option<Gear> {
+        if !x.is_finite() {
+            return None;
+        }
+        match libm::round(x) as i64 {
+            -2 => Some(Gear::Park),
+            -1 => Some(Gear::Reverse),
+            0 => Some(Gear::Neutral),
+            n @ 1..=20 => Some(Gear::Forward(n as u8)),
+            _ => None,
+        }
+    }
+}
+
 /// One tick of vehicle data: the four wheel speeds and every optional signal with its
 /// validity. Units are SI; the timestamp is seconds on a monotonic clock of the caller.
 ///

@@ -43,6 +43,30 @@ impl<T: Copy> Signal<T> {
     pub fn is_present(self) -> bool {
         !matches!(self, Signal::Absent)
     }
+
+    /// The signal with `f` applied to a valid value; absent and invalid stay so.
+    ///
+    /// ```
+    /// use itpms_core::Signal;
+    /// assert_eq!(Signal::Valid(1.0).map(|v| v != 0.0), Signal::Valid(true));
+    /// assert_eq!(Signal::<f64>::Invalid.map(|v| v != 0.0), Signal::Invalid);
+    /// ```
+    pub fn map<U>(self, f: impl FnOnce(T) -> U) -> Signal<U> {
+        match self {
+            Signal::Absent => Signal::Absent,
+            Signal::Invalid => Signal::Invalid,
+            Signal::Valid(v) => Signal::Valid(f(v)),
+        }
+    }
+
+    /// The signal with `f` applied to a valid value; `None` makes it invalid.
+    pub fn and_then<U>(self, f: impl FnOnce(T) -> Option<U>) -> Signal<U> {
+        match self {
+            Signal::Absent => Signal::Absent,
+            Signal::Invalid => Signal::Invalid,
+            Signal::Valid(v) => f(v).map_or(Signal::Invalid, Signal::Valid),
+        }
+    }
 }
 
 impl Signal<f64> {

@@ -257,25 +257,11 @@ fn signal(s: &ItpmsSignal) -> Signal<f64> {
 }
 
 fn flag(s: &ItpmsSignal) -> Signal<bool> {
-    match signal(s) {
-        Signal::Absent => Signal::Absent,
-        Signal::Invalid => Signal::Invalid,
-        Signal::Valid(v) => Signal::Valid(v != 0.0),
-    }
+    signal(s).map(|v| v != 0.0)
 }
 
 fn gear(s: &ItpmsSignal) -> Signal<Gear> {
-    match signal(s) {
-        Signal::Absent => Signal::Absent,
-        Signal::Valid(v) if v.is_finite() => match v.round() as i64 {
-            -2 => Signal::Valid(Gear::Park),
-            -1 => Signal::Valid(Gear::Reverse),
-            0 => Signal::Valid(Gear::Neutral),
-            n @ 1..=20 => Signal::Valid(Gear::Forward(n as u8)),
-            _ => Signal::Invalid,
-        },
-        _ => Signal::Invalid,
-    }
+    signal(s).and_then(Gear::from_number)
 }
 
 fn per_wheel(a: &[ItpmsSignal; 4]) -> PerWheel<Signal<f64>> {

@@ -14,7 +14,7 @@
 
 use std::io::{self, Write};
 
-use itpms_core::{Gear, Signal, Wheel};
+use itpms_core::{Signal, Wheel};
 
 use crate::sim::Tick;
 
@@ -75,16 +75,6 @@ fn flag(out: &mut impl Write, s: Signal<bool>) -> io::Result<()> {
     }
 }
 
-/// The CSV's number of a gear: -2 park, -1 reverse, 0 neutral, 1.. forward.
-pub fn gear_number(g: Gear) -> i32 {
-    match g {
-        Gear::Park => -2,
-        Gear::Reverse => -1,
-        Gear::Neutral => 0,
-        Gear::Forward(n) => i32::from(n),
-    }
-}
-
 /// Writes one tick as a row.
 pub fn write_row(out: &mut impl Write, tick: &Tick<'_>) -> io::Result<()> {
     let s = &tick.sample;
@@ -107,7 +97,7 @@ pub fn write_row(out: &mut impl Write, tick: &Tick<'_>) -> io::Result<()> {
         flag(out, sig)?;
     }
     match s.gear.get() {
-        Some(g) => write!(out, ",{}", gear_number(g))?,
+        Some(g) => write!(out, ",{}", g.number())?,
         None => write!(out, ",")?,
     }
     flag(out, s.door_open)?;

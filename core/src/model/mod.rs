@@ -8,7 +8,9 @@ mod tyre;
 
 pub use discrete::{DiscreteTransferFunction, Discretisation};
 pub use nalgebra::Complex;
-pub use quarter_car::{QuarterCar, QuarterCarParams, StateSpace, TransferFunction};
+pub use quarter_car::{
+    QuarterCar, QuarterCarParams, StateSpace, TransferFunction, tyre_stiffness_change,
+};
 pub use regression::{
     AuxiliaryModel, COEFFICIENT_NAMES, COEFFICIENTS, Coefficients, ContinuousRegressor,
     Instruments, Ratios,

@@ -293,6 +293,20 @@ fn polish_root(coeffs: &[f64], mut z: Complex<f64>) -> Complex<f64> {
     z
 }
 
+/// The relative tyre-stiffness change that moves the wheel hop by the ratio `hop_ratio`
+/// (new over old frequency), with the wheel hop `~ sqrt(ks + kt)` and `spring_to_tyre` =
+/// `ks / kt`: `hop_ratio^2 (1 + q) - q - 1`.
+///
+/// ```
+/// use itpms_core::model::tyre_stiffness_change;
+/// // kt -30 % with ks / kt = 0.075: the wheel hop falls to sqrt(0.775 / 1.075).
+/// let r = (0.775f64 / 1.075).sqrt();
+/// assert!((tyre_stiffness_change(r, 0.075) + 0.30).abs() < 1e-12);
+/// ```
+pub fn tyre_stiffness_change(hop_ratio: f64, spring_to_tyre: f64) -> f64 {
+    hop_ratio * hop_ratio * (1.0 + spring_to_tyre) - spring_to_tyre - 1.0
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

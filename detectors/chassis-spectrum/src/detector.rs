@@ -136,8 +136,7 @@ impl ChassisSpectrumParams {
     /// The tyre-stiffness change that moves the wheel hop by the relative change `df`:
     /// `(1 + df)^2 (1 + q) - q - 1`, `q = ks / kt`.
     pub fn stiffness_change(&self, df: f64) -> f64 {
-        let q = self.spring_to_tyre_stiffness;
-        (1.0 + df) * (1.0 + df) * (1.0 + q) - q - 1.0
+        itpms_core::model::tyre_stiffness_change(1.0 + df, self.spring_to_tyre_stiffness)
     }
 }
 

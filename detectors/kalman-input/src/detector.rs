@@ -243,7 +243,7 @@ impl CornerIndicators<2> for KalmanCorner {
         let q = c.ks_n_per_m / c.kt_n_per_m;
         let r = libm::exp(changes[1]);
         r.is_finite().then(|| Magnitude {
-            relative_change: r * r * (1.0 + q) - q - 1.0,
+            relative_change: itpms_core::model::tyre_stiffness_change(r, q),
             sd: 2.0 * (1.0 + q) * sds[1],
         })
     }
