@@ -176,6 +176,13 @@ impl Evidence {
         self.llr.iter().all(|(_, h)| h.0.iter().all(|&x| x == 0.0))
     }
 
+    /// Whether a magnitude is given for any wheel and hypothesis.
+    pub fn has_magnitude(&self) -> bool {
+        self.magnitude
+            .iter()
+            .any(|(_, h)| h.0.iter().any(Option::is_some))
+    }
+
     /// The increment for `wheel` and `hypothesis`.
     pub fn llr(&self, wheel: Wheel, hypothesis: Hypothesis) -> f64 {
         self.llr[wheel][hypothesis]

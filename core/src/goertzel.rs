@@ -9,8 +9,10 @@ use core::f64::consts::PI;
 #[derive(Clone, Debug, PartialEq)]
 pub struct GoertzelBank {
     coeff: Vec<f64>,
-    s1: Vec<f64>,
-    s2: Vec<f64>,
+    /// The two latest filter states per bin; `state[latest]` holds the newer (`s[n-1]`), the
+    /// other the older (`s[n-2]`), which each sample overwrites with the new state.
+    state: [Vec<f64>; 2],
+    latest: usize,
     /// Accumulated power per bin over the blocks of the current window.
     power: Vec<f64>,
     /// Blocks accumulated per bin (bins near a masked line skip a block).
@@ -36,8 +38,8 @@ impl GoertzelBank {
         let step = 2.0 * PI / f64::from(block_len.max(1));
         GoertzelBank {
             coeff,
-            s1: vec![0.0; bins],
-            s2: vec![0.0; bins],
+            state: [vec![0.0; bins], vec![0.0; bins]],
+            latest: 0,
             power: vec![0.0; bins],
             counts: vec![0; bins],
             mask: (0.0, 0.0),
@@ -97,33 +99,27 @@ impl GoertzelBank {
         let (dc, ds) = self.window_step;
         self.window_rot = (c * dc - s * ds, c * ds + s * dc);
         let xw = x * w;
-        for ((s1, s2), &k) in self.s1.iter_mut().zip(self.s2.iter_mut()).zip(&self.coeff) {
-            let s0 = xw + k * *s1 - *s2;
-            *s2 = *s1;
-            *s1 = s0;
+        // s[n] = x[n] + c s[n-1] - s[n-2], written over s[n-2]: one store per bin.
+        let [a, b] = &mut self.state;
+        let (s1, s2) = if self.latest == 0 { (a, b) } else { (b, a) };
+        for ((s2, s1), &k) in s2.iter_mut().zip(s1.iter()).zip(&self.coeff) {
+            *s2 = xw + k * *s1 - *s2;
         }
+        self.latest ^= 1;
         self.n += 1;
         if self.n >= self.block_len {
-            for k in 0..self.coeff.len() {
+            let [a, b] = &self.state;
+            let (s1, s2) = if self.latest == 0 { (a, b) } else { (b, a) };
+            for (k, ((s1, s2), &g)) in s1.iter().zip(s2).zip(&self.coeff).enumerate() {
                 let masked = self.masked(k);
-                if let (Some(p), Some(c), Some(s1), Some(s2), Some(&g)) = (
-                    self.power.get_mut(k),
-                    self.counts.get_mut(k),
-                    self.s1.get(k),
-                    self.s2.get(k),
-                    self.coeff.get(k),
-                ) && !masked
+                if let (Some(p), Some(c)) = (self.power.get_mut(k), self.counts.get_mut(k))
+                    && !masked
                 {
                     *p += s1 * s1 + s2 * s2 - g * s1 * s2;
                     *c += 1;
                 }
             }
-            for (s1, s2) in self.s1.iter_mut().zip(self.s2.iter_mut()) {
-                *s1 = 0.0;
-                *s2 = 0.0;
-            }
-            self.n = 0;
-            self.window_rot = (1.0, 0.0);
+            self.abandon_block();
             self.blocks += 1;
         }
     }
@@ -191,9 +187,8 @@ impl GoertzelBank {
 
     /// Drops the block in progress (after a gap or outside conditions).
     pub fn abandon_block(&mut self) {
-        for (s1, s2) in self.s1.iter_mut().zip(self.s2.iter_mut()) {
-            *s1 = 0.0;
-            *s2 = 0.0;
+        for s in self.state.iter_mut().flatten() {
+            *s = 0.0;
         }
         self.n = 0;
         self.window_rot = (1.0, 0.0);

@@ -38,6 +38,7 @@ mod biquad;
 mod clock;
 mod context;
 mod corner_monitor;
+mod decimator;
 mod decision;
 mod detector;
 mod diagnosis;
@@ -67,6 +68,7 @@ pub use corner_monitor::{
     CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MONITORED, MonitorParams,
     after_block, between_blocks,
 };
+pub use decimator::Decimator;
 pub use decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 pub use detector::Detector;
 pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};

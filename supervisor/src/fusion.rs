@@ -153,10 +153,39 @@ impl FusionRule for WeightedSum {
     }
 
     fn update(&mut self, weights: &[f64], evidence: &[Evidence], _dt_s: f64) {
+        // No increments this tick (most ticks): every statistic stays as it is.
+        if weights
+            .iter()
+            .zip(evidence)
+            .all(|(&weight, e)| weight == 0.0 || e.is_neutral())
+        {
+            return;
+        }
         let cap = self.params.cap * self.params.threshold;
+        // One pass in detector order; a sum of more than two terms is redone in sorted order.
+        let mut sum = PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT]));
+        let mut terms = PerWheel::splat(ByHypothesis([0u32; Hypothesis::COUNT]));
+        for (&weight, e) in weights.iter().zip(evidence) {
+            if weight == 0.0 {
+                continue;
+            }
+            for w in Wheel::ALL {
+                for h in Hypothesis::ALL {
+                    let x = weight * e.llr(w, h);
+                    if x.is_finite() && x != 0.0 {
+                        sum[w][h] += x;
+                        terms[w][h] += 1;
+                    }
+                }
+            }
+        }
         for w in Wheel::ALL {
             for h in Hypothesis::ALL {
-                let x = fused_increment(weights, evidence, w, h, &mut self.scratch);
+                let x = if terms[w][h] > 2 {
+                    fused_increment(weights, evidence, w, h, &mut self.scratch)
+                } else {
+                    sum[w][h]
+                };
                 let s = &mut self.statistic[w][h];
                 *s = (*s + x).clamp(0.0, cap);
                 self.belief[w][h] = *s / self.params.threshold;
@@ -187,6 +216,14 @@ impl FusionRule for WeightedSum {
         read_table(&mut r, &mut s)?;
         r.finish()?;
         finite_or("weighted-sum", &s)?;
+        // Within [0, cap], as `update` keeps it (it leaves the statistics alone on ticks
+        // without increments).
+        let cap = self.params.cap * self.params.threshold;
+        for (_, h) in s.iter_mut() {
+            for x in &mut h.0 {
+                *x = x.clamp(0.0, cap);
+            }
+        }
         self.statistic = s;
         for w in Wheel::ALL {
             for h in Hypothesis::ALL {

@@ -265,7 +265,12 @@ impl Supervisor {
         let dt = crate::context::step_s(sample.time_s, &mut self.last_time_s);
         let mut healthy = false;
         for (i, d) in self.detectors.iter_mut().enumerate() {
-            let e = d.update(sample, &ctx);
+            // Written straight into its slot (one copy of the evidence less per detector).
+            let Some(e) = self.evidence.get_mut(i) else {
+                continue;
+            };
+            *e = d.update(sample, &ctx);
+            let e = &*e;
             let membership = d.zone().membership(&ctx);
             let quality = if e.is_available() && e.quality.is_finite() {
                 e.quality.clamp(0.0, 1.0)
@@ -275,7 +280,10 @@ impl Supervisor {
             let weight = (membership * quality).clamp(0.0, 1.0);
             let weight = if weight.is_finite() { weight } else { 0.0 };
             healthy |= e.is_available() || e.unavailable.is_some_and(benign);
-            if let Some(m) = self.magnitudes.get_mut(i) {
+            // Most ticks carry neither magnitudes nor increments: skip the tables then.
+            if let Some(m) = self.magnitudes.get_mut(i)
+                && e.has_magnitude()
+            {
                 for w in Wheel::ALL {
                     for h in Hypothesis::ALL {
                         if let Some(x) = e.magnitude[w][h]
@@ -286,7 +294,9 @@ impl Supervisor {
                     }
                 }
             }
-            if let Some(a) = self.accumulated.get_mut(i) {
+            if let Some(a) = self.accumulated.get_mut(i)
+                && !e.is_neutral()
+            {
                 for w in Wheel::ALL {
                     for h in Hypothesis::ALL {
                         let x = weight * e.llr(w, h);
@@ -305,9 +315,6 @@ impl Supervisor {
             }
             if let Some(slot) = self.weights.get_mut(i) {
                 *slot = weight;
-            }
-            if let Some(slot) = self.evidence.get_mut(i) {
-                *slot = e;
             }
         }
         self.fusion.update(&self.weights, &self.evidence, dt);

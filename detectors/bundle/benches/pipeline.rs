@@ -1,7 +1,8 @@
 //! What itpms costs per tick: one supervisor tick with the default detector set, and each
 //! built-in detector's `update` alone, over a recorded 5 min drive of the mixed cycle with
 //! every sensor of the default car (the CAN tick is about 12 ms: a tick taking 1.2 us runs
-//! at 10 000x real time).
+//! at 10 000x real time). The samples are built from the recording before the clock starts
+//! (what an ECU's bus layer does); building them is measured on its own, as `replay`.
 #![allow(clippy::expect_used, missing_docs)]
 
 use std::time::{Duration, Instant};
@@ -20,6 +21,19 @@ fn pipeline(c: &mut Criterion) {
     let registry = Registry::builtin();
     let config = Config::default_set().expect("the default set");
     let ticks = rec.len() as u64;
+    let samples: Vec<_> = rec.samples(0.0).collect();
+    let mut group = c.benchmark_group("replay");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(ticks));
+    group.bench_function("recording_sample", |b| {
+        b.iter(|| {
+            for sample in rec.samples(0.0) {
+                std::hint::black_box(&sample);
+            }
+        })
+    });
+    group.finish();
+
     let mut group = c.benchmark_group("supervisor");
     group.sample_size(10);
     group.throughput(Throughput::Elements(ticks));
@@ -29,8 +43,8 @@ fn pipeline(c: &mut Criterion) {
             for k in 0..iters {
                 let mut s = config.build(&registry).expect("builds");
                 let start = Instant::now();
-                for sample in rec.samples(0.0) {
-                    s.update(&sample);
+                for sample in &samples {
+                    s.update(sample);
                 }
                 total += start.elapsed();
                 if k == 0 {
@@ -65,8 +79,8 @@ fn pipeline(c: &mut Criterion) {
                         .pop()
                         .expect("one");
                     let start = Instant::now();
-                    for sample in rec.samples(0.0) {
-                        d.update(&sample, &ctx);
+                    for sample in &samples {
+                        std::hint::black_box(d.update(sample, &ctx));
                     }
                     total += start.elapsed();
                 }

@@ -9,8 +9,7 @@ use itpms_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use itpms_core::Biquad;
-use itpms_core::GoertzelBank;
+use itpms_core::{Biquad, Decimator, GoertzelBank};
 
 /// Speed bands with a reference of their own, upper edges in m/s. One band: references per
 /// band learn more slowly, and a band first met after a deflation would learn the deflated
@@ -158,36 +157,59 @@ impl SpectrumParams {
     }
 }
 
-/// One wheel's signal path.
+/// One wheel's signal path: down to about four times the band's top frequency (250 Hz from
+/// 1 kHz for the default band), a 20 Hz high pass, the Goertzel bank.
 #[derive(Clone, Debug, PartialEq)]
 struct Channel {
+    decimator: Decimator,
     high_pass: [Biquad; 2],
     bank: GoertzelBank,
 }
 
 impl Channel {
     fn new(p: &SpectrumParams, fs: f64) -> Self {
-        let block_len = libm::round(p.block_s * fs).max(8.0) as u32;
+        let decimator = Self::decimator(p, fs);
+        let fs = decimator.output_rate_hz();
         Channel {
+            decimator,
             high_pass: [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)],
-            bank: GoertzelBank::new(p.band_low_hz, p.bin_hz, usize::from(p.bins), fs, block_len),
+            bank: GoertzelBank::new(
+                p.band_low_hz,
+                p.bin_hz,
+                usize::from(p.bins),
+                fs,
+                Self::block_len(p, fs),
+            ),
         }
     }
 
-    /// Retunes to a new sampling rate in place.
+    fn decimator(p: &SpectrumParams, fs: f64) -> Decimator {
+        let band_high_hz = p.band_low_hz + f64::from(p.bins.saturating_sub(1)) * p.bin_hz;
+        Decimator::new(band_high_hz, fs)
+    }
+
+    fn block_len(p: &SpectrumParams, fs: f64) -> u32 {
+        libm::round(p.block_s * fs).max(8.0) as u32
+    }
+
+    /// Retunes to a new input sampling rate in place.
     fn retune(&mut self, p: &SpectrumParams, fs: f64) {
+        self.decimator = Self::decimator(p, fs);
+        let fs = self.decimator.output_rate_hz();
         self.high_pass = [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)];
-        let block_len = libm::round(p.block_s * fs).max(8.0) as u32;
-        self.bank.retune(fs, block_len);
+        self.bank.retune(fs, Self::block_len(p, fs));
     }
 
     fn push(&mut self, x: f64) {
-        let [a, b] = &mut self.high_pass;
-        let y = b.step(a.step(x));
-        self.bank.push(y);
+        if let Some(x) = self.decimator.push(x) {
+            let [a, b] = &mut self.high_pass;
+            let y = b.step(a.step(x));
+            self.bank.push(y);
+        }
     }
 
     fn interrupt(&mut self) {
+        self.decimator.clear();
         for f in &mut self.high_pass {
             f.clear();
         }
@@ -330,7 +352,9 @@ impl Detector for WheelSpectrum {
                         SignalId::HighRateWheelSpeed,
                     ));
                 }
-                Some(b) if !b.is_well_formed() || b.values.iter().any(|x| !x.is_finite()) => {
+                // A sum is finite only if every value is (and none is beyond any speed): one
+                // add per value, no branch.
+                Some(b) if !b.is_well_formed() || !b.values.iter().sum::<f64>().is_finite() => {
                     self.interrupt();
                     return Evidence::unavailable(Unavailable::InvalidSignal(
                         SignalId::HighRateWheelSpeed,
@@ -354,20 +378,27 @@ impl Detector for WheelSpectrum {
         }
         self.window_speed.0 += speed;
         self.window_speed.1 += 1;
-        let mut window_done = false;
+        let mut len = 0;
         for w in Wheel::ALL {
-            if let Some(b) = blocks[w] {
-                let c = &mut self.channels[w];
-                // The encoder's tooth errors and the tyre's run-out repeat every revolution.
-                let omega = sample.wheel_speed_radps[w].finite().unwrap_or(0.0);
-                c.bank
-                    .set_mask(omega / (2.0 * core::f64::consts::PI), p.mask_half_width_hz);
-                for &x in b.values {
-                    c.push(x);
+            // The encoder's tooth errors and the tyre's run-out repeat every revolution.
+            let omega = sample.wheel_speed_radps[w].finite().unwrap_or(0.0);
+            self.channels[w]
+                .bank
+                .set_mask(omega / (2.0 * core::f64::consts::PI), p.mask_half_width_hz);
+            len = len.max(blocks[w].map_or(0, |b| b.values.len()));
+        }
+        // Sample by sample across the four wheels: their filters' recursions interleave.
+        for i in 0..len {
+            for w in Wheel::ALL {
+                if let Some(&x) = blocks[w].and_then(|b| b.values.get(i)) {
+                    self.channels[w].push(x);
                 }
-                window_done |= c.bank.blocks() >= p.window_blocks;
             }
         }
+        let window_done = self
+            .channels
+            .iter()
+            .any(|(_, c)| c.bank.blocks() >= p.window_blocks);
         if !window_done {
             let learned = self.learned();
             return if learned {

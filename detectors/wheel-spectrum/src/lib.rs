@@ -5,13 +5,15 @@
 //! whose resonance (tens of Hz) falls with pressure. It sees every tyre on its own, so it sees
 //! all four deflating at once, without GPS.
 //!
-//! Per wheel the detector high-passes the ABS ECU's high-rate wheel speed, takes its power
-//! spectrum on fixed bins with a Goertzel filter bank (Hann-windowed blocks, constant memory,
+//! Per wheel the detector brings the ABS ECU's high-rate wheel speed down to about four times
+//! the band's top frequency (a fourth-order Butterworth anti-alias low pass, then 250 Hz from
+//! 1 kHz for the default 28-68 Hz band: a quarter of the filter-bank work), high-passes it,
+//! takes its power spectrum on fixed bins with a Goertzel filter bank (Hann-windowed blocks, constant memory,
 //! no FFT, nothing allocated after construction), averages the blocks of a window, and reads
 //! the resonance off the peak, refined by a parabola. After a reset it learns each wheel's
 //! reference resonance; then each window's drop from the reference gives deflation evidence.
 //!
-//! Its zone is 40-110 km/h: above, the rotation harmonics of the encoder's tooth errors reach
+//! Its zone is 40-140 km/h: above, the rotation harmonics of the encoder's tooth errors reach
 //! the resonance band; below, excitation and tooth rate are low.
 //!
 //! ```
