@@ -312,8 +312,10 @@ impl Detector for WheelSpectrum {
         "wheel-spectrum"
     }
 
+    /// 2: the window spectrum is taken at the decimated rate (a version-1 window's powers
+    /// are on another scale).
     fn version(&self) -> u32 {
-        1
+        2
     }
 
     fn zone(&self) -> &OperatingZone {
