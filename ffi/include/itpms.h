@@ -268,7 +268,8 @@ enum ItpmsStatus itpms_supervisor_snapshot(const struct ItpmsSupervisor *supervi
 
 /**
  * Restores a snapshot (`len` bytes at `buf`) into the supervisor, which keeps its state if
- * the snapshot is refused.
+ * the snapshot is refused (`ItpmsStatus_BadSnapshot`, the reason in [`itpms_last_error`]); at
+ * ignition on, call [`itpms_supervisor_relearn`] then.
  *
  * # Safety
  * `supervisor` must come from [`itpms_supervisor_new`]; `buf` must point to `len` readable
@@ -277,6 +278,16 @@ enum ItpmsStatus itpms_supervisor_snapshot(const struct ItpmsSupervisor *supervi
 enum ItpmsStatus itpms_supervisor_restore(struct ItpmsSupervisor *supervisor,
                                           const uint8_t *buf,
                                           uintptr_t len);
+
+/**
+ * Starts over after the stored state was lost (a snapshot refused by
+ * [`itpms_supervisor_restore`], or none readable where one was written): every detector
+ * relearns, and the malfunction indication is lit until they give evidence again.
+ *
+ * # Safety
+ * `supervisor` must come from [`itpms_supervisor_new`].
+ */
+enum ItpmsStatus itpms_supervisor_relearn(struct ItpmsSupervisor *supervisor);
 
 /**
  * Frees a supervisor (null: nothing).

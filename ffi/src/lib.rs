@@ -464,7 +464,8 @@ pub unsafe extern "C" fn itpms_supervisor_snapshot(
 }
 
 /// Restores a snapshot (`len` bytes at `buf`) into the supervisor, which keeps its state if
-/// the snapshot is refused.
+/// the snapshot is refused (`ItpmsStatus_BadSnapshot`, the reason in [`itpms_last_error`]); at
+/// ignition on, call [`itpms_supervisor_relearn`] then.
 ///
 /// # Safety
 /// `supervisor` must come from [`itpms_supervisor_new`]; `buf` must point to `len` readable
@@ -505,6 +506,25 @@ pub unsafe extern "C" fn itpms_supervisor_restore(
                 ItpmsStatus::BadSnapshot
             }
         }
+    })
+}
+
+/// Starts over after the stored state was lost (a snapshot refused by
+/// [`itpms_supervisor_restore`], or none readable where one was written): every detector
+/// relearns, and the malfunction indication is lit until they give evidence again.
+///
+/// # Safety
+/// `supervisor` must come from [`itpms_supervisor_new`].
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn itpms_supervisor_relearn(supervisor: *mut ItpmsSupervisor) -> ItpmsStatus {
+    guarded(|| {
+        // SAFETY: the caller guarantees the pointer is valid when non-null.
+        let Some(s) = (unsafe { supervisor.as_mut() }) else {
+            set_error("itpms_supervisor_relearn: null pointer");
+            return ItpmsStatus::NullPointer;
+        };
+        s.supervisor.relearn();
+        ItpmsStatus::Ok
     })
 }
 

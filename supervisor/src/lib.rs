@@ -54,7 +54,7 @@ extern crate std;
 
 pub mod context;
 pub mod fusion;
-mod snapshot;
+pub mod snapshot;
 mod supervisor;
 
 pub use context::{ContextEstimator, ContextParams};
@@ -63,6 +63,10 @@ pub use fusion::{
     PerWheelHypothesis, WeightedSum, WeightedSumParams,
 };
 #[cfg(feature = "std")]
+pub use snapshot::FileSlots;
+#[cfg(feature = "std")]
 pub use snapshot::write_atomically;
-pub use snapshot::{FORMAT_VERSION, MAGIC};
+pub use snapshot::{
+    FORMAT_VERSION, MAGIC, OLDEST_FORMAT_VERSION, SlotStorage, SnapshotSlots, Stored,
+};
 pub use supervisor::{DecisionParams, Supervisor, SupervisorParams};

@@ -127,6 +127,12 @@ pub struct Supervisor {
     load_confounded: bool,
     unhealthy_s: f64,
     healthy_s: f64,
+    /// The stored state was lost (a damaged or unreadable snapshot): everything relearns,
+    /// and the malfunction indication stays lit until a detector gives evidence again for
+    /// `malfunction_clear_s` of driving.
+    relearning: bool,
+    /// Driving time with available evidence since relearning began, s.
+    relearned_s: f64,
     last_time_s: f64,
     diagnosis: Diagnosis,
 }
@@ -193,6 +199,8 @@ impl Supervisor {
             load_confounded: false,
             unhealthy_s: 0.0,
             healthy_s: 0.0,
+            relearning: false,
+            relearned_s: 0.0,
             last_time_s: f64::NAN,
             diagnosis,
         })
@@ -259,11 +267,42 @@ impl Supervisor {
         self.diagnosis.finding = None;
     }
 
+    /// Starts over after the stored state was lost (a damaged, truncated or unreadable
+    /// snapshot, or one this build cannot read): every detector relearns from nothing, as
+    /// after a [`reset`](Self::reset), and the malfunction indication is lit at once and
+    /// stays lit until a detector gives evidence again for `malfunction_clear_s` of
+    /// driving: the driver is told the system cannot vouch for the tyres, rather than
+    /// given a diagnosis from a wrong calibration.
+    pub fn relearn(&mut self) {
+        self.reset();
+        self.relearning = true;
+        self.relearned_s = 0.0;
+        self.latched.malfunction = true;
+        self.diagnosis.malfunction = true;
+    }
+
+    /// Whether the supervisor is relearning after lost state (see [`relearn`](Self::relearn)).
+    pub fn is_relearning(&self) -> bool {
+        self.relearning
+    }
+
+    /// [`restore`](Self::restore), and on any error [`relearn`](Self::relearn); the error
+    /// is returned for the host to log. What an ECU calls at ignition on with the bytes
+    /// it stored.
+    pub fn restore_or_relearn(&mut self, bytes: &[u8]) -> Result<(), Error> {
+        let result = self.restore(bytes);
+        if result.is_err() {
+            self.relearn();
+        }
+        result
+    }
+
     /// Processes one tick and returns the diagnosis.
     pub fn update(&mut self, sample: &VehicleSample<'_>) -> &Diagnosis {
         let ctx = *self.context.update(sample);
         let dt = crate::context::step_s(sample.time_s, &mut self.last_time_s);
         let mut healthy = false;
+        let mut available = false;
         for (i, d) in self.detectors.iter_mut().enumerate() {
             // Written straight into its slot (one copy of the evidence less per detector).
             let Some(e) = self.evidence.get_mut(i) else {
@@ -280,6 +319,7 @@ impl Supervisor {
             let weight = (membership * quality).clamp(0.0, 1.0);
             let weight = if weight.is_finite() { weight } else { 0.0 };
             healthy |= e.is_available() || e.unavailable.is_some_and(benign);
+            available |= e.is_available();
             // Most ticks carry neither magnitudes nor increments: skip the tables then.
             if let Some(m) = self.magnitudes.get_mut(i)
                 && e.has_magnitude()
@@ -318,7 +358,7 @@ impl Supervisor {
             }
         }
         self.fusion.update(&self.weights, &self.evidence, dt);
-        self.decide(&ctx, healthy, dt);
+        self.decide(&ctx, healthy, available, dt);
         &self.diagnosis
     }
 
@@ -371,7 +411,7 @@ impl Supervisor {
         }
     }
 
-    fn decide(&mut self, ctx: &VehicleContext, healthy: bool, dt: f64) {
+    fn decide(&mut self, ctx: &VehicleContext, healthy: bool, available: bool, dt: f64) {
         let p = self.params.decision;
         let t = ctx.time_s;
         // Malfunction: no healthy detector while driving.
@@ -388,6 +428,17 @@ impl Supervisor {
             self.latched.malfunction = true;
         } else if self.healthy_s >= p.malfunction_clear_s {
             self.latched.malfunction = false;
+        }
+        // After lost state: lit until the detectors have learned again.
+        if self.relearning {
+            if available && ctx.speed_mps > 1.0 {
+                self.relearned_s += dt;
+            }
+            if self.relearned_s >= p.malfunction_clear_s {
+                self.relearning = false;
+            } else {
+                self.latched.malfunction = true;
+            }
         }
 
         let loaded = !self.wheels_at(Hypothesis::LoadIncrease).is_empty();
@@ -567,6 +618,8 @@ impl Supervisor {
                 }
             }
         }
+        // Format 2.
+        w.bool(self.relearning).f64(self.relearned_s);
         w.finish()
     }
 
@@ -596,7 +649,11 @@ impl Supervisor {
             if version != u64::from(d.version()) {
                 return Err(snapshot_error(
                     d.name(),
-                    "the snapshot is of another version",
+                    &alloc::format!(
+                        "the snapshot holds state version {version} of this detector; this \
+                         build has version {}",
+                        d.version()
+                    ),
                 ));
             }
             states.push(state);
@@ -647,6 +704,12 @@ impl Supervisor {
                 }
             }
         }
+        // Format 1 had no relearning state: a format-1 snapshot was taken in normal running.
+        let (relearning, relearned) = if r.version() >= 2 {
+            (r.bool()?, r.f64()?)
+        } else {
+            (false, 0.0)
+        };
         r.finish()?;
         // Detector states are checked by the detectors themselves; a failure leaves the
         // already restored ones restored, so restore into a scratch copy first is not
@@ -697,6 +760,12 @@ impl Supervisor {
             0.0
         };
         self.healthy_s = if healthy.is_finite() { healthy } else { 0.0 };
+        self.relearning = relearning;
+        self.relearned_s = if relearned.is_finite() {
+            relearned
+        } else {
+            0.0
+        };
         self.all_four_since_s = all_four.is_finite().then_some(all_four);
         self.accumulated = accumulated;
         self.diagnosis.tell_tale = tell_tale;

@@ -30,7 +30,9 @@ fn driven() -> (Supervisor, Vec<u8>) {
 }
 
 fn repo(path: &str) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../..").join(path)
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
 }
 
 #[test]
@@ -86,4 +88,204 @@ fn the_checksum_is_crc_32_iso_hdlc() {
     let (_, bytes) = driven();
     let (content, stored) = bytes.split_at(bytes.len() - 4);
     assert_eq!(crc32(content).to_le_bytes(), stored);
+}
+
+/// Two slots in RAM whose next write can be cut short by a power loss after `cut` bytes,
+/// leaving the new bytes over the old (`overlay`) or only the new ones (a file truncated
+/// on open).
+#[derive(Default)]
+struct Nvm {
+    slots: [Vec<u8>; 2],
+    cut: Option<usize>,
+    overlay: bool,
+}
+
+impl itpms_supervisor::SlotStorage for Nvm {
+    type Error = std::convert::Infallible;
+    fn read_slot(&mut self, index: usize, out: &mut Vec<u8>) -> Result<(), Self::Error> {
+        out.clear();
+        out.extend_from_slice(&self.slots[index]);
+        Ok(())
+    }
+    fn write_slot(&mut self, index: usize, bytes: &[u8]) -> Result<(), Self::Error> {
+        let n = self.cut.take().unwrap_or(bytes.len()).min(bytes.len());
+        let slot = &mut self.slots[index];
+        if self.overlay {
+            if slot.len() < n {
+                slot.resize(n, 0);
+            }
+            slot[..n].copy_from_slice(&bytes[..n]);
+        } else {
+            *slot = bytes[..n].to_vec();
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_store_cut_at_any_byte_leaves_the_previous_snapshot() {
+    use itpms_supervisor::{SnapshotSlots, Stored};
+    let (mut s, first) = driven();
+    let mut sim = Simulator::new(SimConfig::new(Cycle::Regulation, 60.0, 4)).unwrap();
+    while let Some(tick) = sim.next_tick().unwrap() {
+        s.update(&tick.sample);
+    }
+    let previous = s.snapshot();
+    let next = [previous.clone(), previous.clone()].concat(); // any other bytes, longer
+    let record_len = next.len() + 8 + 8 + 8 + 4;
+    let mut checked = 0;
+    for overlay in [false, true] {
+        for cut in 0..=record_len {
+            let mut slots = SnapshotSlots::new(Nvm {
+                overlay,
+                ..Nvm::default()
+            });
+            slots.store(&first).unwrap();
+            slots.store(&previous).unwrap();
+            let mut nvm = slots.into_inner();
+            nvm.cut = Some(cut);
+            let mut slots = SnapshotSlots::new(nvm);
+            slots.store(&next).unwrap();
+            let expected = if cut == record_len { &next } else { &previous };
+            match slots.load().unwrap() {
+                Stored::Snapshot(b) => assert!(&b == expected, "cut at {cut} (overlay {overlay})"),
+                other => panic!("cut at {cut} (overlay {overlay}): {other:?}"),
+            }
+            checked += 1;
+        }
+    }
+    // What was loaded restores.
+    let mut fresh = default_supervisor();
+    fresh.restore(&previous).unwrap();
+    assert_eq!(fresh.snapshot(), previous);
+    println!("power loss at each of {checked} byte positions: the previous snapshot loads");
+}
+
+#[test]
+fn file_slots_survive_a_torn_write() {
+    use itpms_supervisor::{FileSlots, SnapshotSlots, Stored};
+    let dir = std::env::temp_dir().join(format!("itpms-slots-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("state");
+    let (_, bytes) = driven();
+    let mut slots = SnapshotSlots::new(FileSlots::new(&path));
+    assert_eq!(slots.load().unwrap(), Stored::Empty);
+    slots.store(b"older").unwrap();
+    slots.store(&bytes).unwrap();
+    // The next store goes to slot a (it holds the older record): tear it half-way.
+    let torn = std::fs::read(dir.join("state.a")).unwrap();
+    std::fs::write(dir.join("state.a"), &torn[..torn.len() / 2]).unwrap();
+    assert_eq!(slots.load().unwrap(), Stored::Snapshot(bytes.clone()));
+    // Both damaged: the state is lost, and says so.
+    std::fs::write(dir.join("state.b"), b"ITPMSLOT garbage").unwrap();
+    assert_eq!(slots.load().unwrap(), Stored::Damaged);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_damaged_snapshot_is_refused_and_the_supervisor_relearns_with_the_malfunction_lit() {
+    let (_, bytes) = driven();
+    // Every single-bit flip and every truncation is caught by the checksum or the length.
+    for i in 0..bytes.len() {
+        let mut bad = bytes.clone();
+        bad[i] ^= 1 << (i % 8);
+        let e = default_supervisor().restore(&bad).unwrap_err().to_string();
+        assert!(
+            e.contains("checksum mismatch") || e.contains("not an itpms"),
+            "flip at {i}: {e}"
+        );
+    }
+    for n in 0..bytes.len() {
+        let e = default_supervisor()
+            .restore(&bytes[..n])
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("checksum mismatch") || e.contains("too short"),
+            "truncated to {n}: {e}"
+        );
+    }
+    // restore_or_relearn: relearning, malfunction lit at once, no tell-tale.
+    let mut bad = bytes.clone();
+    bad[100] ^= 0x10;
+    let mut s = default_supervisor();
+    let e = s.restore_or_relearn(&bad).unwrap_err();
+    assert!(e.to_string().contains("checksum mismatch"), "{e}");
+    assert!(s.is_relearning());
+    assert!(s.diagnosis().malfunction && !s.diagnosis().tell_tale);
+    // Relearning survives an ignition cycle.
+    let mut again = default_supervisor();
+    again.restore(&s.snapshot()).unwrap();
+    assert!(again.is_relearning() && again.diagnosis().malfunction);
+    // Driving: lit while the detectors learn, off once one gives evidence again.
+    let mut sim = Simulator::new(SimConfig::new(Cycle::Regulation, 3600.0, 5)).unwrap();
+    let mut lit_until = f64::NAN;
+    while let Some(tick) = sim.next_tick().unwrap() {
+        let d = again.update(&tick.sample);
+        assert!(
+            !d.tell_tale,
+            "no deflation alarm while relearning a fault-free car"
+        );
+        if d.malfunction {
+            lit_until = d.time_s;
+        }
+    }
+    assert!(!again.is_relearning() && !again.diagnosis().malfunction);
+    println!(
+        "damaged snapshot: malfunction lit from the start until {lit_until:.0} s, then relearned"
+    );
+    assert!(lit_until > 60.0);
+}
+
+/// `bytes` with its checksum recomputed over a changed content.
+fn resealed(mut bytes: Vec<u8>) -> Vec<u8> {
+    let n = bytes.len() - 4;
+    let crc = crc32(&bytes[..n]);
+    bytes[n..].copy_from_slice(&crc.to_le_bytes());
+    bytes
+}
+
+#[test]
+fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
+    // Format 1 (before the relearning state): read as taken in normal running.
+    let v1 = std::fs::read(repo("detectors/bundle/tests/data/snapshot_format_1.bin")).unwrap();
+    assert_eq!(u16::from_le_bytes([v1[8], v1[9]]), 1);
+    let mut s = default_supervisor();
+    s.restore(&v1).expect("a format-1 snapshot is migrated");
+    assert!(!s.is_relearning());
+    let now = s.snapshot();
+    assert_eq!(
+        u16::from_le_bytes([now[8], now[9]]),
+        itpms_supervisor::FORMAT_VERSION
+    );
+    // Its state came through: the same as restoring it again.
+    let mut t = default_supervisor();
+    t.restore(&now).unwrap();
+    assert_eq!(t.snapshot(), now);
+    for version in [0u16, 3, 999] {
+        let mut b = v1.clone();
+        b[8..10].copy_from_slice(&version.to_le_bytes());
+        let e = default_supervisor()
+            .restore(&resealed(b))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains(&format!("format version {version} is not supported"))
+                && e.contains("reads versions 1 to 2"),
+            "{e}"
+        );
+    }
+    // A detector whose state format changed: named, with both versions.
+    let (_, bytes) = driven();
+    let name = b"wheel-spectrum";
+    let at = bytes.windows(name.len()).position(|w| w == name).unwrap() + name.len();
+    let mut b = bytes.clone();
+    b[at..at + 8].copy_from_slice(&1u64.to_le_bytes());
+    let mut s = default_supervisor();
+    let e = s.restore_or_relearn(&resealed(b)).unwrap_err().to_string();
+    assert!(
+        e.contains("wheel-spectrum") && e.contains("version 1") && e.contains("version 2"),
+        "{e}"
+    );
+    assert!(s.is_relearning() && s.diagnosis().malfunction);
 }
