@@ -15,7 +15,8 @@
 //! | `tyre-change:WHEELS@T` | new tyres (new manufacturing spread) at placard pressure, then reset |
 //! | `stop@T/D` | the driver stops for D |
 //! | `ignition-off@T/D` | the driver stops, switches off for D, and drives on |
-//! | `sensor:SIGNAL:MODE@T/D` | sensor fault for D: SIGNAL `wheel_speed_fl` (fr, rl, rr), `steering`, `yaw_rate`, `accel_lat`, `accel_long`, `gps`, `chassis_accel_fl` (...); MODE `dropout`, `stuck`, `noise`, `nan` or `bias` |
+//! | `sensor:SIGNAL:MODE@T/D` | sensor fault for D: SIGNAL `wheel_speed_fl` (fr, rl, rr; the CAN signal and its high-rate one), `steering`, `yaw_rate`, `accel_lat`, `accel_long`, `gps`, `chassis_accel_fl` (...); MODE `dropout`, `stuck`, `noise`, `spikes`, `nan`, `inf` or `bias` |
+//! | `clock:MODE@T/D` | the bus timestamps fail for D: MODE `repeat` (frozen at T), `jump` (10 min ahead, back at the end) or `backwards` (1 min behind, caught up at the end) |
 
 use std::str::FromStr;
 
@@ -72,10 +73,25 @@ pub enum SensorMode {
     Stuck,
     /// Much noisier.
     Noise,
+    /// Occasional outliers: 2 % of the values jump by ten times the signal's scale.
+    Spikes,
     /// Reports NaN while flagged valid (a bad gateway).
     Nan,
+    /// Reports infinity while flagged valid.
+    Inf,
     /// Offset.
     Bias,
+}
+
+/// How the bus timestamps fail.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ClockMode {
+    /// Every tick carries the timestamp of the fault's first tick.
+    Repeat,
+    /// The timestamps run 10 min ahead (a jump forward at the start, back at the end).
+    Jump,
+    /// The timestamps run 1 min behind (a jump back at the start, forward at the end).
+    Backwards,
 }
 
 /// What a fault or event does.
@@ -109,6 +125,8 @@ pub enum FaultKind {
     IgnitionOff,
     /// A sensor fault.
     Sensor(SensorId, SensorMode),
+    /// A fault of the bus timestamps.
+    Clock(ClockMode),
 }
 
 /// One scheduled fault or event.
@@ -294,7 +312,9 @@ impl FromStr for Fault {
                     "dropout" => SensorMode::Dropout,
                     "stuck" => SensorMode::Stuck,
                     "noise" => SensorMode::Noise,
+                    "spikes" => SensorMode::Spikes,
                     "nan" => SensorMode::Nan,
+                    "inf" => SensorMode::Inf,
                     "bias" => SensorMode::Bias,
                     m => return Err(err(format!("unknown sensor fault mode `{m}`"))),
                 };
@@ -302,6 +322,18 @@ impl FromStr for Fault {
                     return Err(err("a sensor fault needs a duration (`@T/D`)".into()));
                 }
                 FaultKind::Sensor(id, mode)
+            }
+            ["clock", mode] => {
+                let mode = match *mode {
+                    "repeat" => ClockMode::Repeat,
+                    "jump" => ClockMode::Jump,
+                    "backwards" => ClockMode::Backwards,
+                    m => return Err(err(format!("unknown clock fault mode `{m}`"))),
+                };
+                if duration_s <= 0.0 {
+                    return Err(err("a clock fault needs a duration (`@T/D`)".into()));
+                }
+                FaultKind::Clock(mode)
             }
             _ => return Err(err("unknown fault (see `itpms simulate --help`)".into())),
         };

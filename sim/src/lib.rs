@@ -41,7 +41,7 @@ pub mod spectrum;
 
 pub use corner::DiscreteCorner;
 pub use cycle::{Cycle, Driver, Route, Segment};
-pub use faults::{Fault, FaultKind, LoadPlace, SensorId, SensorMode};
+pub use faults::{ClockMode, Fault, FaultKind, LoadPlace, SensorId, SensorMode};
 pub use recording::Recording;
 pub use rng::Stream;
 pub use road::{Feature, GRID_STEP_M, Road, Surface, TrackPair};

@@ -15,7 +15,7 @@ use nalgebra::Vector4;
 use crate::SimError;
 use crate::corner::DiscreteCorner;
 use crate::cycle::{Cycle, Driver, Route};
-use crate::faults::{Fault, FaultKind, LoadPlace, SensorId, SensorMode};
+use crate::faults::{ClockMode, Fault, FaultKind, LoadPlace, SensorId, SensorMode};
 use crate::rng::Stream;
 use crate::road::Road;
 use crate::tyre_wheel::WheelRotation;
@@ -219,6 +219,8 @@ pub struct Simulator {
     gps_outage_until_s: f64,
     gps_next_outage_s: f64,
     gps_fix: Option<f64>,
+    /// The timestamp a `clock:repeat` fault holds, s.
+    clock_frozen_s: Option<f64>,
     stuck: Vec<Option<f64>>,
     truth: Truth,
     hr_wheel: PerWheel<Vec<f64>>,
@@ -345,6 +347,7 @@ impl Simulator {
             gps_outage_until_s: f64::NEG_INFINITY,
             gps_next_outage_s: 0.0,
             gps_fix: None,
+            clock_frozen_s: None,
             stuck: vec![None; cfg.faults.len()],
             truth: Truth {
                 time_s: 0.0,
@@ -984,8 +987,67 @@ impl Simulator {
                 Signal::Valid(held)
             }
             SensorMode::Noise => Signal::Valid(value + 0.2 * scale * self.noise.normal()),
+            SensorMode::Spikes => Signal::Valid(self.spiked(value, scale)),
             SensorMode::Nan => Signal::Valid(f64::NAN),
+            SensorMode::Inf => Signal::Valid(f64::INFINITY),
             SensorMode::Bias => Signal::Valid(value + 0.05 * scale),
+        }
+    }
+
+    fn spiked(&mut self, value: f64, scale: f64) -> f64 {
+        if self.noise.chance(0.02) {
+            value + 10.0 * scale
+        } else {
+            value
+        }
+    }
+
+    /// A wheel-speed sensor fault on the high-rate signal of the same sensor: `can` is what
+    /// the CAN signal reports this tick.
+    fn fault_high_rate(&mut self, w: Wheel, can: Signal<f64>) {
+        let Some((_, _, mode)) = self
+            .sensor_faults()
+            .find(|f| f.1 == SensorId::WheelSpeed(w))
+        else {
+            return;
+        };
+        let scale = 80.0;
+        let mut values = core::mem::take(&mut self.hr_wheel[w]);
+        match mode {
+            SensorMode::Dropout => values.clear(),
+            SensorMode::Stuck => {
+                let held = can.get().unwrap_or(0.0);
+                values.iter_mut().for_each(|v| *v = held);
+            }
+            SensorMode::Noise => values
+                .iter_mut()
+                .for_each(|v| *v += 0.2 * scale * self.noise.normal()),
+            SensorMode::Spikes => {
+                for v in &mut values {
+                    *v = self.spiked(*v, scale);
+                }
+            }
+            SensorMode::Nan => values.iter_mut().for_each(|v| *v = f64::NAN),
+            SensorMode::Inf => values.iter_mut().for_each(|v| *v = f64::INFINITY),
+            SensorMode::Bias => values.iter_mut().for_each(|v| *v += 0.05 * scale),
+        }
+        self.hr_wheel[w] = values;
+    }
+
+    /// How far the bus timestamps are off the true time this tick, s.
+    fn clock_shift_s(&mut self, now: f64) -> f64 {
+        let mode = self.cfg.faults.iter().find_map(|f| match f.kind {
+            FaultKind::Clock(m) if f.active(now) => Some(m),
+            _ => None,
+        });
+        match mode {
+            Some(ClockMode::Repeat) => *self.clock_frozen_s.get_or_insert(now) - now,
+            Some(ClockMode::Jump) => 600.0,
+            Some(ClockMode::Backwards) => -60.0,
+            None => {
+                self.clock_frozen_s = None;
+                0.0
+            }
         }
     }
 
@@ -1025,7 +1087,9 @@ impl Simulator {
             let omega = self.wheels[w].abs_speed(now, s.wheel_speed_window_ms * 1e-3);
             let quantised = (omega * r_nom / res_mps).round() * res_mps / r_nom;
             wheel_speed[w] = self.faulted(SensorId::WheelSpeed(w), quantised, 80.0);
+            self.fault_high_rate(w, wheel_speed[w]);
         }
+        let shift = self.clock_shift_s(now);
         // Vehicle reference speed from the non-driven wheels.
         let reference = match veh.drive {
             Drive::Front => [Wheel::RL, Wheel::RR],
@@ -1134,7 +1198,7 @@ impl Simulator {
         t.body_roll_rad =
             ((xs.fr + xs.rr) - (xs.fl + xs.rl)) / (veh.front.track_m + veh.rear.track_m);
         let sample = VehicleSample {
-            time_s: now,
+            time_s: now + shift,
             wheel_speed_radps: wheel_speed,
             steering_wheel_angle_rad,
             yaw_rate_radps,
@@ -1154,7 +1218,7 @@ impl Simulator {
             wheel_speed_high_rate: PerWheel::from_fn(|w| {
                 let values = self.hr_wheel[w].as_slice();
                 (!values.is_empty()).then_some(Block {
-                    start_time_s: self.block_start_s,
+                    start_time_s: self.block_start_s + shift,
                     sample_period_s: 1.0 / hr_or_one(veh.sensors.high_rate_wheel_speed_hz),
                     values,
                 })
@@ -1168,7 +1232,7 @@ impl Simulator {
             chassis_accel_high_rate: PerWheel::from_fn(|w| {
                 let values = self.hr_chassis[w].as_slice();
                 (!values.is_empty()).then_some(Block {
-                    start_time_s: self.chassis_start_s,
+                    start_time_s: self.chassis_start_s + shift,
                     sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,
                     values,
                 })
@@ -1176,7 +1240,7 @@ impl Simulator {
             road_input_high_rate: PerWheel::from_fn(|w| {
                 let values = self.hr_road[w].as_slice();
                 (!values.is_empty()).then_some(Block {
-                    start_time_s: self.chassis_start_s,
+                    start_time_s: self.chassis_start_s + shift,
                     sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,
                     values,
                 })

@@ -54,6 +54,7 @@ extern crate std;
 
 pub mod context;
 pub mod fusion;
+pub mod health;
 pub mod snapshot;
 mod supervisor;
 
@@ -62,6 +63,7 @@ pub use fusion::{
     Bayesian, BayesianParams, FusionConfig, FusionRule, MajorityVote, MajorityVoteParams,
     PerWheelHypothesis, WeightedSum, WeightedSumParams,
 };
+pub use health::{HealthParams, SignalHealth};
 #[cfg(feature = "std")]
 pub use snapshot::FileSlots;
 #[cfg(feature = "std")]

@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::context::{ContextEstimator, ContextParams};
 use crate::fusion::{FusionConfig, FusionRule, PerWheelHypothesis};
+use crate::health::{HEALTH_STATE_LEN, HealthParams, SignalHealth};
 use crate::snapshot::{SnapshotReader, SnapshotWriter};
 
 /// Parameters of the decision stage.
@@ -37,6 +38,10 @@ pub struct DecisionParams {
     pub load_confirm_s: f64,
     /// The share of the decision level each of those two detectors must reach on its own.
     pub agreement: f64,
+    /// Driving time with a failing wheel-speed sensor (see [`crate::health`]) or a failing
+    /// bus clock after which the malfunction indication lights, s: a fault seen as such
+    /// needs no waiting for the detectors to give up.
+    pub sensor_fault_after_s: f64,
 }
 
 impl Default for DecisionParams {
@@ -47,6 +52,7 @@ impl Default for DecisionParams {
             diffusion_confirm_s: 300.0,
             load_confirm_s: 3600.0,
             agreement: 0.5,
+            sensor_fault_after_s: 60.0,
         }
     }
 }
@@ -69,6 +75,12 @@ impl DecisionParams {
         )?;
         Error::check_range("decision.load_confirm_s", self.load_confirm_s, 0.0, 1e6)?;
         Error::check_range("decision.agreement", self.agreement, 0.0, 10.0)?;
+        Error::check_range(
+            "decision.sensor_fault_after_s",
+            self.sensor_fault_after_s,
+            0.0,
+            1e5,
+        )?;
         Ok(())
     }
 }
@@ -83,6 +95,8 @@ pub struct SupervisorParams {
     pub fusion: FusionConfig,
     /// The decision stage.
     pub decision: DecisionParams,
+    /// The signal-health monitor in front of the detectors.
+    pub health: HealthParams,
 }
 
 /// Whether an unavailable reason is a matter of conditions (benign) rather than of the system
@@ -133,6 +147,16 @@ pub struct Supervisor {
     relearning: bool,
     /// Driving time with available evidence since relearning began, s.
     relearned_s: f64,
+    /// Wheel speeds that cannot be true, taken off before the detectors see them.
+    health: SignalHealth,
+    /// The usual time between ticks, s: what the malfunction timer counts for a tick whose
+    /// timestamp does not increase (so that a stuck or backward clock is indicated too).
+    tick_s: f64,
+    /// Share of recent ticks, while driving, whose timestamp did not follow the one before
+    /// by a tick (0 to 1, an exponential average over about 50 ticks).
+    clock_anomaly: f64,
+    /// Driving time with a sensor or clock fault seen, s.
+    sensor_fault_s: f64,
     last_time_s: f64,
     diagnosis: Diagnosis,
 }
@@ -156,6 +180,7 @@ impl Supervisor {
     /// in the diagnosis). Detector names must be unique: snapshots are matched by name.
     pub fn new(params: SupervisorParams, detectors: Vec<Box<dyn Detector>>) -> Result<Self, Error> {
         params.decision.check()?;
+        params.health.check()?;
         let context = params.context.build()?;
         let mut fusion = params.fusion.build()?;
         for (i, d) in detectors.iter().enumerate() {
@@ -201,6 +226,10 @@ impl Supervisor {
             healthy_s: 0.0,
             relearning: false,
             relearned_s: 0.0,
+            health: SignalHealth::new(params.health),
+            tick_s: 0.01,
+            clock_anomaly: 0.0,
+            sensor_fault_s: 0.0,
             last_time_s: f64::NAN,
             diagnosis,
         })
@@ -299,8 +328,21 @@ impl Supervisor {
 
     /// Processes one tick and returns the diagnosis.
     pub fn update(&mut self, sample: &VehicleSample<'_>) -> &Diagnosis {
+        let filtered = self.health.filter(sample);
+        let sample = &filtered;
+        let increasing = sample.time_s.is_finite()
+            && (self.last_time_s.is_nan() || sample.time_s > self.last_time_s);
         let ctx = *self.context.update(sample);
         let dt = crate::context::step_s(sample.time_s, &mut self.last_time_s);
+        // The malfunction timer goes on counting ticks whose timestamps do not increase.
+        let clock_dt = if increasing { dt } else { self.tick_s };
+        if dt > 0.0 {
+            self.tick_s += 0.01 * (dt - self.tick_s);
+        }
+        if ctx.speed_mps > 1.0 {
+            let anomalous = if increasing && dt > 0.0 { 0.0 } else { 1.0 };
+            self.clock_anomaly += 0.02 * (anomalous - self.clock_anomaly);
+        }
         let mut healthy = false;
         let mut available = false;
         for (i, d) in self.detectors.iter_mut().enumerate() {
@@ -358,7 +400,7 @@ impl Supervisor {
             }
         }
         self.fusion.update(&self.weights, &self.evidence, dt);
-        self.decide(&ctx, healthy, available, dt);
+        self.decide(&ctx, healthy, available, clock_dt);
         &self.diagnosis
     }
 
@@ -411,15 +453,15 @@ impl Supervisor {
         }
     }
 
-    fn decide(&mut self, ctx: &VehicleContext, healthy: bool, available: bool, dt: f64) {
+    fn decide(&mut self, ctx: &VehicleContext, healthy: bool, available: bool, clock_dt: f64) {
         let p = self.params.decision;
         let t = ctx.time_s;
         // Malfunction: no healthy detector while driving.
         if ctx.speed_mps > 1.0 && !healthy {
-            self.unhealthy_s += dt;
+            self.unhealthy_s += clock_dt;
             self.healthy_s = 0.0;
         } else if healthy {
-            self.healthy_s += dt;
+            self.healthy_s += clock_dt;
             if self.healthy_s >= p.malfunction_clear_s {
                 self.unhealthy_s = 0.0;
             }
@@ -429,10 +471,21 @@ impl Supervisor {
         } else if self.healthy_s >= p.malfunction_clear_s {
             self.latched.malfunction = false;
         }
+        // A failing sensor or clock, seen as such.
+        let sensor_fault = self.health.fault_active() || self.clock_anomaly > 0.5;
+        if sensor_fault && ctx.speed_mps > 1.0 {
+            self.sensor_fault_s += clock_dt;
+        } else if !sensor_fault {
+            self.sensor_fault_s = 0.0;
+        }
+        if self.sensor_fault_s >= p.sensor_fault_after_s {
+            self.latched.malfunction = true;
+            self.healthy_s = 0.0;
+        }
         // After lost state: lit until the detectors have learned again.
         if self.relearning {
             if available && ctx.speed_mps > 1.0 {
-                self.relearned_s += dt;
+                self.relearned_s += clock_dt;
             }
             if self.relearned_s >= p.malfunction_clear_s {
                 self.relearning = false;
@@ -619,7 +672,14 @@ impl Supervisor {
             }
         }
         // Format 2.
-        w.bool(self.relearning).f64(self.relearned_s);
+        w.bool(self.relearning)
+            .f64(self.relearned_s)
+            .f64(self.tick_s)
+            .f64(self.clock_anomaly)
+            .f64(self.sensor_fault_s);
+        for x in self.health.state() {
+            w.f64(x);
+        }
         w.finish()
     }
 
@@ -705,10 +765,17 @@ impl Supervisor {
             }
         }
         // Format 1 had no relearning state: a format-1 snapshot was taken in normal running.
-        let (relearning, relearned) = if r.version() >= 2 {
-            (r.bool()?, r.f64()?)
+        let mut health = SignalHealth::new(self.params.health);
+        let (relearning, relearned, tick, anomaly, fault_s) = if r.version() >= 2 {
+            let v = (r.bool()?, r.f64()?, r.f64()?, r.f64()?, r.f64()?);
+            let mut state = [0.0; HEALTH_STATE_LEN];
+            for x in &mut state {
+                *x = r.f64()?;
+            }
+            health.set_state(state);
+            v
         } else {
-            (false, 0.0)
+            (false, 0.0, 0.01, 0.0, 0.0)
         };
         r.finish()?;
         // Detector states are checked by the detectors themselves; a failure leaves the
@@ -761,6 +828,18 @@ impl Supervisor {
         };
         self.healthy_s = if healthy.is_finite() { healthy } else { 0.0 };
         self.relearning = relearning;
+        self.health = health;
+        self.clock_anomaly = if anomaly.is_finite() {
+            anomaly.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        self.sensor_fault_s = if fault_s.is_finite() { fault_s } else { 0.0 };
+        self.tick_s = if tick.is_finite() && tick > 0.0 {
+            tick
+        } else {
+            0.01
+        };
         self.relearned_s = if relearned.is_finite() {
             relearned
         } else {

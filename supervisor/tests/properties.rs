@@ -8,7 +8,7 @@ use itpms_core::{
     VehicleSample, Wheel,
 };
 use itpms_supervisor::{
-    BayesianParams, FusionConfig, MajorityVoteParams, Supervisor, SupervisorParams,
+    BayesianParams, FusionConfig, HealthParams, MajorityVoteParams, Supervisor, SupervisorParams,
     WeightedSumParams,
 };
 use proptest::prelude::*;
@@ -94,9 +94,15 @@ fn rules() -> Vec<FusionConfig> {
     ]
 }
 
+/// The scripted detectors read their script from the wheel speeds, which need not be
+/// plausible: the signal-health monitor (tested on its own) is off.
 fn params(fusion: FusionConfig) -> SupervisorParams {
     SupervisorParams {
         fusion,
+        health: HealthParams {
+            enabled: false,
+            ..HealthParams::default()
+        },
         ..SupervisorParams::default()
     }
 }
@@ -319,7 +325,7 @@ proptest! {
 
 #[test]
 fn a_snapshot_of_other_detectors_is_refused_with_a_reason() {
-    let a = Supervisor::new(SupervisorParams::default(), detectors()).unwrap();
+    let a = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
     let bytes = a.snapshot();
     let mut fewer = Supervisor::new(
         SupervisorParams::default(),
@@ -330,7 +336,7 @@ fn a_snapshot_of_other_detectors_is_refused_with_a_reason() {
     assert!(e.contains("number of detectors"), "{e}");
     let mut reversed = detectors();
     reversed.reverse();
-    let mut other = Supervisor::new(SupervisorParams::default(), reversed).unwrap();
+    let mut other = Supervisor::new(params(FusionConfig::default()), reversed).unwrap();
     let e = other.restore(&bytes).unwrap_err().to_string();
     assert!(e.contains("another detector"), "{e}");
     let e = other.restore(&bytes[..10]).unwrap_err().to_string();
@@ -346,7 +352,7 @@ fn duplicate_detector_names_are_an_error() {
         Hypothesis::Deflation,
         (0.0, 10.0),
     )));
-    let e = Supervisor::new(SupervisorParams::default(), d)
+    let e = Supervisor::new(params(FusionConfig::default()), d)
         .unwrap_err()
         .to_string();
     assert!(e.contains("share a name"), "{e}");
@@ -375,7 +381,7 @@ fn all_four_with_load_evidence_is_a_load_change() {
                 (0.0, 100.0),
             )));
         }
-        let mut s = Supervisor::new(SupervisorParams::default(), d).unwrap();
+        let mut s = Supervisor::new(params(FusionConfig::default()), d).unwrap();
         let mut t = 0.0;
         for _ in 0..4000 {
             t += 0.1;
@@ -410,7 +416,7 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
                 (5.0, 100.0),
             )));
         }
-        let mut s = Supervisor::new(SupervisorParams::default(), d).unwrap();
+        let mut s = Supervisor::new(params(FusionConfig::default()), d).unwrap();
         let mut t = 0.0;
         let mut feed = |s: &mut Supervisor, speeds: [f64; 4], door: bool, n: usize| {
             for _ in 0..n {
@@ -434,7 +440,7 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
 /// driving outside the zones is no malfunction.
 #[test]
 fn a_lasting_sensor_failure_lights_the_malfunction_indication() {
-    let mut s = Supervisor::new(SupervisorParams::default(), detectors()).unwrap();
+    let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
     let mut t = 0.0;
     let mut feed = |s: &mut Supervisor, fl: Signal<f64>, seconds: f64| {
         let mut lit_at = None;

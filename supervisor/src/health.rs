@@ -1,0 +1,367 @@
+//! Signal health: wheel speeds that cannot be true are taken off the bus before any detector
+//! sees them, so that a failing sensor lights the malfunction indication instead of a
+//! deflation alarm.
+//!
+//! A tyre, however deflated, changes its wheel's speed by a few per cent at most (about 0.5 %
+//! at -20 %), smoothly, and the same on the CAN signal and the high-rate one. Per wheel the
+//! monitor flags:
+//!
+//! - a value that is flagged valid but not finite, on the CAN signal or in its high-rate
+//!   block;
+//! - a spike: a tick more than `spike_fraction` away from the median of the four, reached
+//!   faster than any wheel accelerates (`max_wheel_accel_radps2`; a wheel spinning up under
+//!   traction, which also leaves the median, takes several ticks);
+//! - a sustained offset: more than `max_offset_fraction` from the median for
+//!   `offset_hold_s` of straight, steady driving (no braking or slip control, little lateral
+//!   and longitudinal acceleration), which a biased sensor shows at once;
+//! - a stuck value: the same bits for as long as the other wheels changed theirs on
+//!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
+//! - a wheel speed the bus flags invalid while the others are valid.
+//!
+//! A flagged wheel's speed and high-rate block are handed on as invalid until
+//! `recover_after_s` after the last flag: its detectors say so, and after
+//! `malfunction_after_s` the supervisor lights the malfunction indication. The checks go on
+//! running on the raw signal, so the wheel comes back when its sensor does.
+
+use itpms_core::{Error, PerWheel, Signal, VehicleSample, Wheel};
+use serde::{Deserialize, Serialize};
+
+/// Parameters of [`SignalHealth`].
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct HealthParams {
+    /// Whether the monitor runs (off: every signal passes as it is).
+    pub enabled: bool,
+    /// A tick this far from the median of the four wheel speeds is a spike (0.15 = 15 %)
+    /// if it got there faster than `max_wheel_accel_radps2`.
+    pub spike_fraction: f64,
+    /// The fastest a wheel's speed changes, rad/s^2 (a spinning or locking wheel reaches a
+    /// few hundred).
+    pub max_wheel_accel_radps2: f64,
+    /// A steady offset beyond this from the median is not a tyre (0.03 = 3 %).
+    pub max_offset_fraction: f64,
+    /// How long the offset must hold in straight, steady driving, s.
+    pub offset_hold_s: f64,
+    /// A flagged wheel is invalid until this long after its last flag, s.
+    pub recover_after_s: f64,
+    /// A wheel whose value held while the others changed on this many ticks is stuck.
+    pub stuck_ticks: u32,
+    /// Lowest speed at which wheel speeds are compared, m/s.
+    pub min_speed_mps: f64,
+    /// Largest lateral or longitudinal acceleration of steady driving, m/s^2.
+    pub steady_accel_mps2: f64,
+}
+
+impl Default for HealthParams {
+    fn default() -> Self {
+        HealthParams {
+            enabled: true,
+            spike_fraction: 0.15,
+            max_wheel_accel_radps2: 1000.0,
+            max_offset_fraction: 0.03,
+            offset_hold_s: 5.0,
+            recover_after_s: 60.0,
+            stuck_ticks: 50,
+            min_speed_mps: 8.0,
+            steady_accel_mps2: 1.0,
+        }
+    }
+}
+
+impl HealthParams {
+    /// Checks every value, naming the field.
+    pub fn check(&self) -> Result<(), Error> {
+        Error::check_range("health.spike_fraction", self.spike_fraction, 0.01, 10.0)?;
+        Error::check_range(
+            "health.max_wheel_accel_radps2",
+            self.max_wheel_accel_radps2,
+            1.0,
+            1e6,
+        )?;
+        Error::check_range(
+            "health.max_offset_fraction",
+            self.max_offset_fraction,
+            0.005,
+            1.0,
+        )?;
+        Error::check_range("health.offset_hold_s", self.offset_hold_s, 0.0, 3600.0)?;
+        Error::check_range("health.recover_after_s", self.recover_after_s, 0.0, 1e5)?;
+        Error::check_range("health.min_speed_mps", self.min_speed_mps, 0.0, 100.0)?;
+        Error::check_range("health.stuck_ticks", f64::from(self.stuck_ticks), 2.0, 1e6)?;
+        Error::check_range(
+            "health.steady_accel_mps2",
+            self.steady_accel_mps2,
+            0.0,
+            20.0,
+        )?;
+        Ok(())
+    }
+}
+
+/// The monitor; see the module documentation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SignalHealth {
+    params: HealthParams,
+    /// Per wheel: invalid until this time, s.
+    bad_until_s: PerWheel<f64>,
+    /// Per wheel: time the current sustained offset began, s (NaN: none).
+    offset_since_s: PerWheel<f64>,
+    last_time_s: f64,
+    /// Per wheel: the previous value, and ticks the others changed while it held.
+    previous: PerWheel<f64>,
+    held: PerWheel<u32>,
+    fault: bool,
+}
+
+/// Number of values in [`SignalHealth::state`].
+pub const HEALTH_STATE_LEN: usize = 9;
+
+impl SignalHealth {
+    /// A monitor with nothing flagged.
+    pub fn new(params: HealthParams) -> Self {
+        SignalHealth {
+            params,
+            bad_until_s: PerWheel::splat(f64::NEG_INFINITY),
+            offset_since_s: PerWheel::splat(f64::NAN),
+            last_time_s: f64::NAN,
+            previous: PerWheel::splat(f64::NAN),
+            held: PerWheel::splat(0),
+            fault: false,
+        }
+    }
+
+    /// Whether a wheel-speed sensor is failing now: flagged, or flagged invalid by the bus.
+    pub fn fault_active(&self) -> bool {
+        self.fault
+    }
+
+    /// Whether `wheel`'s speed is being handed on as invalid.
+    pub fn flagged(&self, wheel: Wheel) -> bool {
+        self.last_time_s < self.bad_until_s[wheel]
+    }
+
+    /// The state to persist (flags survive an ignition cycle).
+    pub fn state(&self) -> [f64; HEALTH_STATE_LEN] {
+        let [a, b, c, d] = self.bad_until_s.into_array();
+        let [e, f, g, h] = self.offset_since_s.into_array();
+        [a, b, c, d, e, f, g, h, self.last_time_s]
+    }
+
+    /// Sets the state from [`state`](Self::state).
+    pub fn set_state(&mut self, s: [f64; HEALTH_STATE_LEN]) {
+        let [a, b, c, d, e, f, g, h, t] = s;
+        self.bad_until_s = PerWheel::from_array([a, b, c, d]);
+        self.offset_since_s = PerWheel::from_array([e, f, g, h]);
+        self.last_time_s = t;
+    }
+
+    /// Forgets every flag.
+    pub fn reset(&mut self) {
+        *self = SignalHealth::new(self.params);
+    }
+
+    /// Checks one tick and returns it with the wheel speeds of flagged wheels invalid and
+    /// their high-rate blocks removed.
+    pub fn filter<'a>(&mut self, sample: &VehicleSample<'a>) -> VehicleSample<'a> {
+        let p = self.params;
+        if !p.enabled {
+            return *sample;
+        }
+        let t = sample.time_s;
+        let dt = t - self.last_time_s;
+        // Held values and jumps are judged over consecutive ticks only.
+        let continuous = dt > 0.0 && dt <= 0.5;
+        if !continuous {
+            self.held = PerWheel::splat(0);
+        }
+        if t.is_finite() && (self.last_time_s.is_nan() || t >= self.last_time_s) {
+            self.last_time_s = t;
+        }
+        let now = self.last_time_s;
+        let speeds = sample.wheel_speed_radps;
+        let mut flag = PerWheel::splat(false);
+        for w in Wheel::ALL {
+            let can_bad = matches!(speeds[w], Signal::Valid(v) if !v.is_finite());
+            let block_bad = sample.wheel_speed_high_rate[w]
+                .is_some_and(|b| !b.values.iter().sum::<f64>().is_finite());
+            flag[w] = can_bad || block_bad;
+        }
+        // Compare with the median of the four (robust to one bad wheel).
+        let mut finite = [0.0; 4];
+        let mut n = 0;
+        for (_, s) in speeds.iter() {
+            if let Signal::Valid(v) = s
+                && v.is_finite()
+                && let Some(slot) = finite.get_mut(n)
+            {
+                *slot = *v;
+                n += 1;
+            }
+        }
+        let median = if n == 4 {
+            finite.sort_by(f64::total_cmp);
+            0.5 * (finite[1] + finite[2])
+        } else {
+            f64::NAN
+        };
+        let speed_mps_hint = median * 0.3; // a wheel of about 0.3 m
+        let comparable = median.is_finite()
+            && speed_mps_hint >= p.min_speed_mps
+            && sample.abs_active.get() != Some(true)
+            && sample.esc_active.get() != Some(true);
+        let steady = comparable
+            && sample.brake_active.get() != Some(true)
+            && [sample.accel_lat_mps2, sample.accel_long_mps2]
+                .iter()
+                .all(|a| a.finite().is_none_or(|a| a.abs() <= p.steady_accel_mps2))
+            && sample
+                .yaw_rate_radps
+                .finite()
+                .is_none_or(|r| (r * speed_mps_hint).abs() <= p.steady_accel_mps2);
+        let changed = PerWheel::from_fn(|w| speeds[w].finite() != Some(self.previous[w]));
+        for w in Wheel::ALL {
+            let Some(v) = speeds[w].finite() else {
+                self.offset_since_s[w] = f64::NAN;
+                self.held[w] = 0;
+                continue;
+            };
+            if changed[w] || !comparable {
+                self.held[w] = 0;
+            } else if Wheel::ALL.into_iter().any(|o| o != w && changed[o]) {
+                self.held[w] += 1;
+                if self.held[w] >= p.stuck_ticks {
+                    flag[w] = true;
+                }
+            }
+            if !comparable {
+                continue;
+            }
+            let deviation = (v / median - 1.0).abs();
+            let jump = (v - self.previous[w]).abs();
+            if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * dt {
+                flag[w] = true;
+            }
+            if !steady {
+                continue;
+            }
+            if deviation > p.max_offset_fraction {
+                if self.offset_since_s[w].is_nan() {
+                    self.offset_since_s[w] = now;
+                }
+                if now - self.offset_since_s[w] >= p.offset_hold_s {
+                    flag[w] = true;
+                }
+            } else {
+                self.offset_since_s[w] = f64::NAN;
+            }
+        }
+        self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
+        let valid = speeds.iter().filter(|(_, s)| s.is_valid()).count();
+        let mut out = *sample;
+        self.fault = valid > 0 && speeds.iter().any(|(_, s)| matches!(s, Signal::Invalid));
+        for w in Wheel::ALL {
+            if flag[w] {
+                self.bad_until_s[w] = now + p.recover_after_s;
+            }
+            if self.flagged(w) {
+                self.fault = true;
+                out.wheel_speed_radps[w] = Signal::Invalid;
+                out.wheel_speed_high_rate[w] = None;
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tick(t: f64, speeds: [f64; 4]) -> VehicleSample<'static> {
+        VehicleSample {
+            time_s: t,
+            wheel_speed_radps: PerWheel::from_array(speeds).map(Signal::Valid),
+            accel_lat_mps2: Signal::Valid(0.0),
+            accel_long_mps2: Signal::Valid(0.0),
+            yaw_rate_radps: Signal::Valid(0.0),
+            ..VehicleSample::default()
+        }
+    }
+
+    #[test]
+    fn a_deflated_tyre_passes_and_a_biased_sensor_does_not() {
+        let mut h = SignalHealth::new(HealthParams::default());
+        // -20 % pressure: about 0.5 % faster; a flat tyre: 2.5 %.
+        for k in 0..2000 {
+            let out = h.filter(&tick(f64::from(k) * 0.01, [70.35, 70.0, 71.75, 70.0]));
+            assert!(out.wheel_speed_radps.iter().all(|(_, s)| s.is_valid()));
+        }
+        // 5 % off for 5 s: flagged, and stays so for a minute after it ends.
+        let mut flagged_at = None;
+        for k in 2000..3000 {
+            let t = f64::from(k) * 0.01;
+            let out = h.filter(&tick(t, [73.5, 70.0, 70.0, 70.0]));
+            if !out.wheel_speed_radps.fl.is_valid() && flagged_at.is_none() {
+                flagged_at = Some(t);
+            }
+        }
+        let at = flagged_at.unwrap();
+        assert!((at - 25.0).abs() < 0.02, "{at}");
+        let mut back_at = None;
+        for k in 3000..12_000 {
+            let t = f64::from(k) * 0.01;
+            let out = h.filter(&tick(t, [70.0; 4]));
+            if out.wheel_speed_radps.fl.is_valid() && back_at.is_none() {
+                back_at = Some(t);
+            }
+        }
+        assert!((back_at.unwrap() - 90.0).abs() < 0.02, "{back_at:?}");
+    }
+
+    #[test]
+    fn a_stuck_wheel_is_flagged_while_the_others_change() {
+        let mut h = SignalHealth::new(HealthParams::default());
+        for k in 0..50 {
+            let v = 70.0 + 0.01 * f64::from(k % 7);
+            let out = h.filter(&tick(f64::from(k) * 0.01, [70.0, v, v, v]));
+            assert!(out.wheel_speed_radps.fl.is_valid(), "{k}");
+        }
+        let out = h.filter(&tick(0.5, [70.0, 70.5, 70.5, 70.5]));
+        assert!(!out.wheel_speed_radps.fl.is_valid() && h.fault_active());
+        // All four holding still (a standstill, or a steady speed below the resolution):
+        // nothing is stuck.
+        let mut h = SignalHealth::new(HealthParams::default());
+        for k in 0..500 {
+            let out = h.filter(&tick(f64::from(k) * 0.01, [70.0; 4]));
+            assert!(out.wheel_speed_radps.iter().all(|(_, s)| s.is_valid()));
+        }
+        assert!(!h.fault_active());
+    }
+
+    #[test]
+    fn spikes_and_non_finite_values_are_flagged_at_once() {
+        let mut h = SignalHealth::new(HealthParams::default());
+        h.filter(&tick(0.0, [70.0; 4]));
+        let out = h.filter(&tick(0.01, [70.0, 95.0, 70.0, 70.0]));
+        assert!(!out.wheel_speed_radps.fr.is_valid() && out.wheel_speed_radps.fl.is_valid());
+        let out = h.filter(&tick(0.02, [70.0, 70.0, f64::INFINITY, 70.0]));
+        assert!(!out.wheel_speed_radps.rl.is_valid() && h.flagged(Wheel::FR));
+        // A wheel spinning up 20 % over ten ticks (300 rad/s^2) is no spike.
+        let mut h = SignalHealth::new(HealthParams::default());
+        for k in 0..=10 {
+            let fr = 70.0 + 1.4 * f64::from(k);
+            let mut s = tick(f64::from(k) * 0.01, [70.0, fr, 70.0, 70.0]);
+            s.accel_long_mps2 = Signal::Valid(3.0);
+            assert!(h.filter(&s).wheel_speed_radps.fr.is_valid(), "{k}");
+        }
+        // Slow or in a turn: offsets are not judged.
+        let mut h = SignalHealth::new(HealthParams::default());
+        for k in 0..1000 {
+            let mut s = tick(f64::from(k) * 0.01, [74.0, 70.0, 74.0, 70.0]);
+            s.accel_lat_mps2 = Signal::Valid(4.0);
+            assert!(h.filter(&s).wheel_speed_radps.fl.is_valid());
+            let slow = tick(10.0 + f64::from(k) * 0.01, [20.0, 19.0, 20.0, 19.0]);
+            assert!(h.filter(&slow).wheel_speed_radps.fl.is_valid());
+        }
+    }
+}
