@@ -275,6 +275,8 @@ pub struct BuildStats {
     pub out_of_range: u64,
     /// Samples made.
     pub samples: u64,
+    /// Of those, samples made without the tick message (it had stopped coming).
+    pub stand_in: u64,
 }
 
 /// Turns frames into samples through a compiled [`SignalMap`].
@@ -288,6 +290,11 @@ pub struct SampleBuilder {
     tick: usize,
     t0: Option<f64>,
     stats: BuildStats,
+    /// Time of the last tick-message frame and of the last sample made, s.
+    last_tick_s: f64,
+    last_sample_s: f64,
+    /// The usual time between tick-message frames, s (NaN until two were seen).
+    tick_period_s: f64,
 }
 
 impl SignalMap {
@@ -385,6 +392,9 @@ impl SampleBuilder {
             tick,
             t0: None,
             stats: BuildStats::default(),
+            last_tick_s: f64::NAN,
+            last_sample_s: f64::NAN,
+            tick_period_s: f64::NAN,
         })
     }
 
@@ -447,6 +457,11 @@ impl SampleBuilder {
 
     /// Takes one frame; returns a sample when it is a frame of the tick message. Sample
     /// times are seconds since the first frame.
+    ///
+    /// When the tick message stops coming (three of its periods without a frame), the
+    /// other messages' frames make a sample every tick period instead, the tick message's
+    /// fields invalid once past their timeout: the supervisor goes on running and sees the
+    /// loss.
     pub fn push(&mut self, frame: &Frame) -> Option<VehicleSample<'static>> {
         self.stats.frames += 1;
         let t0 = *self.t0.get_or_insert(frame.time_s);
@@ -490,10 +505,27 @@ impl SampleBuilder {
             _ if mi != self.tick => self.stats.ignored += 1,
             _ => {}
         }
-        (mi == self.tick).then(|| {
-            self.stats.samples += 1;
-            self.sample(t)
-        })
+        let stand_in = mi != self.tick
+            && t - self.last_tick_s > 3.0 * self.tick_period_s
+            && t - self.last_sample_s >= self.tick_period_s;
+        if mi == self.tick {
+            let dt = t - self.last_tick_s;
+            if dt > 0.0 && dt < 1.0 {
+                self.tick_period_s = if self.tick_period_s.is_nan() {
+                    dt
+                } else {
+                    self.tick_period_s + 0.05 * (dt - self.tick_period_s)
+                };
+            }
+            self.last_tick_s = t;
+        } else if !stand_in {
+            return None;
+        } else {
+            self.stats.stand_in += 1;
+        }
+        self.stats.samples += 1;
+        self.last_sample_s = t;
+        Some(self.sample(t))
     }
 
     fn sample(&self, t: f64) -> VehicleSample<'static> {

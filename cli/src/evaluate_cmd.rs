@@ -22,6 +22,9 @@ pub enum Suite {
     /// The 15 tyre patterns at 15, 20 and 25 %, spring and damper faults on every corner,
     /// 50 fault-free hours over every cycle; each fault scenario with `--seeds` seeds.
     Full,
+    /// `--hours` of fault-free driving (1000 by default) over every cycle, load, road class
+    /// and the off-protocol set: false alarms and time with the malfunction indication lit.
+    Soak,
 }
 
 /// Arguments of `itpms evaluate`.
@@ -42,6 +45,9 @@ pub struct EvaluateArgs {
     /// Seeds per fault scenario (full suite).
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub seeds: u64,
+    /// Fault-free hours of the soak suite.
+    #[arg(long, value_name = "H", default_value_t = 1000.0)]
+    pub hours: f64,
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
@@ -99,7 +105,7 @@ const LIMIT_S: f64 = 3600.0;
 fn scenarios(suite: Suite, seeds: u64, vehicle: &VehicleParams) -> Result<Vec<Scenario>, String> {
     let (percents, seeds): (&[f64], u64) = match suite {
         Suite::Quick => (&[20.0], 1),
-        Suite::Full => (&[15.0, 20.0, 25.0], seeds.max(1)),
+        Suite::Full | Suite::Soak => (&[15.0, 20.0, 25.0], seeds.max(1)),
     };
     let onset = WARM_SOAK_S + 60.0;
     let done = onset + 120.0;
@@ -129,7 +135,7 @@ fn scenarios(suite: Suite, seeds: u64, vehicle: &VehicleParams) -> Result<Vec<Sc
     }
     let corners: &[Wheel] = match suite {
         Suite::Quick => &[Wheel::FL],
-        Suite::Full => &Wheel::ALL,
+        Suite::Full | Suite::Soak => &Wheel::ALL,
     };
     for &w in corners {
         for (kind, pct) in [("spring", 30.0), ("damper", 50.0)] {
@@ -445,6 +451,9 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         .build(&Registry::builtin())
         .map_err(|e| e.to_string())?
         .detector_names();
+    if args.suite == Suite::Soak {
+        return crate::soak::run(&config, &vehicle, args.hours, args.json.as_deref());
+    }
     let threshold = match config.supervisor.fusion {
         FusionConfig::WeightedSum(p) => p.threshold,
         _ => itpms_supervisor::WeightedSumParams::default().threshold,
@@ -485,6 +494,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
     let suite = match args.suite {
         Suite::Quick => "quick",
         Suite::Full => "full",
+        Suite::Soak => "soak",
     };
     println!(
         "itpms evaluate --suite {suite}: {} runs ({} fault, {} fault-free)",

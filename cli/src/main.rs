@@ -14,6 +14,7 @@ mod model_cmd;
 mod regulation_cmd;
 mod report;
 mod simulate_cmd;
+mod soak;
 
 /// Indirect tyre-pressure and suspension fault detection.
 #[derive(Debug, Parser)]

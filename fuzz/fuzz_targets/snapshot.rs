@@ -28,6 +28,10 @@ fuzz_target!(|data: &[u8]| {
     };
     if supervisor.restore(&bytes).is_err() {
         // On any error nothing changes.
-        assert_eq!(supervisor.snapshot(), before, "a failed restore changed the supervisor");
+        assert_eq!(
+            supervisor.snapshot(),
+            before,
+            "a failed restore changed the supervisor"
+        );
     }
 });

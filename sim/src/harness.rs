@@ -3,7 +3,7 @@
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use itpms_core::{Detector, VehicleContext, WheelSet};
+use itpms_core::{Detector, RoadClass, VehicleContext, WheelSet};
 
 use crate::SimError;
 use crate::cycle::Cycle;
@@ -149,6 +149,82 @@ pub fn fault_free_hours() -> Vec<SimConfig> {
                 }
             }
             cfg
+        })
+        .collect()
+}
+
+/// Hours in one soak run.
+pub const SOAK_RUN_S: f64 = 7200.0;
+
+/// The fault-free soak: `hours` of driving (rounded up to whole 2 h runs) over every drive
+/// cycle, under the events a car meets (passengers and luggage added and taken off at stops,
+/// an overload, a trailer, a tyre change with reset, a reset, ignition-off), one run in four
+/// on a single ISO 8608 road class from A to E instead of the cycle's mix; the off-protocol
+/// driving the regulations' tests leave out is in it (winter friction, rough roads, mountain
+/// bends and braking, urban speeds below 30 km/h, towing, overload). Each run comes with the
+/// name of its cycle and of its events.
+pub fn soak_hours(hours: f64) -> Vec<(String, SimConfig)> {
+    let cycles = [
+        Cycle::Urban,
+        Cycle::Rural,
+        Cycle::Motorway,
+        Cycle::Mountain,
+        Cycle::Winter,
+        Cycle::Rough,
+        Cycle::Mixed,
+        Cycle::Regulation,
+        Cycle::Fmvss138,
+    ];
+    let events: [(&str, &[&str]); 8] = [
+        ("none", &[]),
+        (
+            "passengers",
+            &[
+                "load:+75kg:rear@1800s",
+                "load:+75kg:front@3600s",
+                "load:-75kg:rear@5400s",
+            ],
+        ),
+        (
+            "luggage",
+            &["load:+40kg:trunk@1200s", "load:+60kg:trunk@4000s"],
+        ),
+        ("overload", &["load:+400kg:center@1500s"]),
+        (
+            "trailer",
+            &["trailer:+1200kg@1800s", "trailer:-1200kg@5400s"],
+        ),
+        ("tyre change", &["tyre-change:all@3000s"]),
+        ("reset", &["reset@2400s"]),
+        ("ignition-off", &["ignition-off@3600s/10min"]),
+    ];
+    let classes = [
+        RoadClass::A,
+        RoadClass::B,
+        RoadClass::C,
+        RoadClass::D,
+        RoadClass::E,
+    ];
+    let runs = (hours * 3600.0 / SOAK_RUN_S).ceil().max(0.0) as usize;
+    (0..runs)
+        .map(|i| {
+            let cycle = cycles
+                .get(i % cycles.len())
+                .copied()
+                .unwrap_or(Cycle::Mixed);
+            let (name, specs) = events
+                .get((i / cycles.len()) % events.len())
+                .copied()
+                .unwrap_or(("none", &[]));
+            let mut cfg = SimConfig::new(cycle, SOAK_RUN_S, 900_000 + i as u64);
+            cfg.faults = specs.iter().filter_map(|e| e.parse().ok()).collect();
+            let road = (i % 4 == 3).then(|| classes.get((i / 4) % classes.len()).copied());
+            cfg.road_class = road.flatten();
+            let label = match cfg.road_class {
+                Some(c) => format!("{cycle:?}, {name}, road {c:?}"),
+                None => format!("{cycle:?}, {name}"),
+            };
+            (label.to_lowercase(), cfg)
         })
         .collect()
 }

@@ -16,7 +16,7 @@
 //!   and longitudinal acceleration), which a biased sensor shows at once;
 //! - a stuck value: the same bits for as long as the other wheels changed theirs on
 //!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
-//! - a wheel speed the bus flags invalid while the others are valid.
+//! - a wheel speed the bus flags invalid (or whose message timed out).
 //!
 //! A flagged wheel's speed and high-rate block are handed on as invalid until
 //! `recover_after_s` after the last flag: its detectors say so, and after
@@ -256,9 +256,8 @@ impl SignalHealth {
             }
         }
         self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
-        let valid = speeds.iter().filter(|(_, s)| s.is_valid()).count();
         let mut out = *sample;
-        self.fault = valid > 0 && speeds.iter().any(|(_, s)| matches!(s, Signal::Invalid));
+        self.fault = speeds.iter().any(|(_, s)| matches!(s, Signal::Invalid));
         for w in Wheel::ALL {
             if flag[w] {
                 self.bad_until_s[w] = now + p.recover_after_s;

@@ -3,6 +3,8 @@
 //! The supervisor of itpms weighs independent detectors by the vehicle context and issues one
 //! fused diagnosis (DOMAIN.md 8, thesis 6.1):
 //!
+//! 0. the [signal-health monitor](health) takes wheel speeds that cannot be true (a failing
+//!    sensor) off the bus before anything else sees them;
 //! 1. the [context stage](context) estimates speed, steering, accelerations, braking and
 //!    slipping, the road class (from chassis acceleration), load-change events (long stops)
 //!    and the time since reset;
@@ -15,7 +17,10 @@
 //!    ignition cycles (through [`Supervisor::snapshot`]) until [`Supervisor::reset`]; a
 //!    deflation of all four tyres is held for `diffusion_confirm_s` so that load evidence can
 //!    call it a load change; the malfunction indication lights after
-//!    `malfunction_after_s` of driving with no healthy detector.
+//!    `malfunction_after_s` of driving with no healthy detector, after
+//!    `sensor_fault_after_s` with a failing sensor or bus clock, and at once when the stored
+//!    state was lost ([`Supervisor::restore_or_relearn`]; snapshots survive power loss in
+//!    [`SnapshotSlots`]).
 //!
 //! The supervisor knows detectors only through [`itpms_core::Detector`].
 //!

@@ -21,7 +21,8 @@ use crate::snapshot::{SnapshotReader, SnapshotWriter};
 #[serde(deny_unknown_fields, default)]
 pub struct DecisionParams {
     /// Driving time without any healthy detector after which the malfunction indication
-    /// lights, s (R141: within 10 min).
+    /// lights, s. R141 asks for it within 10 min; the default, 5 min, leaves room for the
+    /// signal timeouts that pass before the detectors see a loss.
     pub malfunction_after_s: f64,
     /// Healthy driving time after which the malfunction indication goes off again, s.
     pub malfunction_clear_s: f64,
@@ -47,7 +48,7 @@ pub struct DecisionParams {
 impl Default for DecisionParams {
     fn default() -> Self {
         DecisionParams {
-            malfunction_after_s: 600.0,
+            malfunction_after_s: 300.0,
             malfunction_clear_s: 60.0,
             diffusion_confirm_s: 300.0,
             load_confirm_s: 3600.0,

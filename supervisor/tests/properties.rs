@@ -436,8 +436,9 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
 }
 
 /// A wheel-speed sensor that stays invalid while the car drives lights the malfunction
-/// indication after 10 min, and it goes off a minute after the signal returns; learning or
-/// driving outside the zones is no malfunction.
+/// indication after `malfunction_after_s` (with the signal-health monitor off: it would
+/// light it after `sensor_fault_after_s`), and it goes off a minute after the signal
+/// returns; learning or driving outside the zones is no malfunction.
 #[test]
 fn a_lasting_sensor_failure_lights_the_malfunction_indication() {
     let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
@@ -468,7 +469,8 @@ fn a_lasting_sensor_failure_lights_the_malfunction_indication() {
     // The clock starts at 0.
     let (lit, _) = feed(&mut s, Signal::Invalid, 900.0);
     let lit = lit.expect("malfunction lit");
-    assert!((lit - 600.0).abs() < 1.0, "{lit}");
+    let after = itpms_supervisor::DecisionParams::default().malfunction_after_s;
+    assert!((lit - after).abs() < 1.0, "{lit} vs {after}");
     assert_eq!(
         s.diagnosis().finding.unwrap().kind,
         itpms_core::FaultKind::Malfunction

@@ -1,0 +1,189 @@
+//! `itpms evaluate --suite soak`: fault-free hours through the supervisor, counting false
+//! alarms and the time the malfunction indication is lit.
+
+use std::path::Path;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use itpms_core::FaultKind;
+use itpms_detectors::Config;
+use itpms_sim::VehicleParams;
+use itpms_sim::harness::{par_map, soak_hours};
+use serde::Serialize;
+
+use crate::drive::drive;
+
+/// One soak run.
+#[derive(Clone, Debug, Serialize)]
+pub struct SoakRun {
+    /// Cycle, events and road class.
+    pub label: String,
+    /// Seed of the run.
+    pub seed: u64,
+    /// Driving hours.
+    pub driving_h: f64,
+    /// Driving time when the tell-tale first lit, s (a false deflation alarm).
+    pub tell_tale_at_s: Option<f64>,
+    /// Spring or damper findings (false: nothing was wrong).
+    pub suspension_findings: u32,
+    /// Driving time with the malfunction indication lit, s.
+    pub malfunction_s: f64,
+}
+
+/// The JSON document of the soak.
+#[derive(Debug, Serialize)]
+pub struct SoakReport {
+    /// Runs simulated.
+    pub runs: usize,
+    /// Fault-free driving hours.
+    pub driving_hours: f64,
+    /// Runs whose tell-tale lit.
+    pub false_deflation_alarms: usize,
+    /// The same per 1000 h of driving.
+    pub false_deflation_alarms_per_1000h: f64,
+    /// Runs with a spring or damper finding.
+    pub false_suspension_findings: usize,
+    /// Driving hours with the malfunction indication lit.
+    pub malfunction_hours: f64,
+    /// Every run.
+    pub runs_detail: Vec<SoakRun>,
+}
+
+fn soak_run(config: &Config, label: &str, run: itpms_sim::SimConfig) -> Result<SoakRun, String> {
+    let seed = run.seed;
+    let (mut tell_tale_at_s, mut suspension, mut malfunction_s) = (None, 0, 0.0);
+    let (mut last_driving, mut was_suspension) = (0.0, false);
+    let supervisor = drive(config, run, |tick, sup| {
+        let driving = tick.truth.driving_time_s;
+        let d = sup.diagnosis();
+        if d.tell_tale && tell_tale_at_s.is_none() {
+            tell_tale_at_s = Some(driving);
+        }
+        let is_suspension = d
+            .finding
+            .is_some_and(|f| matches!(f.kind, FaultKind::Spring | FaultKind::Damper));
+        if is_suspension && !was_suspension {
+            suspension += 1;
+        }
+        was_suspension = is_suspension;
+        if d.malfunction {
+            malfunction_s += driving - last_driving;
+        }
+        last_driving = driving;
+    })?;
+    drop(supervisor);
+    Ok(SoakRun {
+        label: label.to_string(),
+        seed,
+        driving_h: last_driving / 3600.0,
+        tell_tale_at_s,
+        suspension_findings: suspension,
+        malfunction_s,
+    })
+}
+
+/// Runs the soak over `hours` of fault-free driving and prints its figures.
+pub fn run(
+    config: &Config,
+    vehicle: &VehicleParams,
+    hours: f64,
+    json: Option<&Path>,
+) -> Result<(), String> {
+    if !(hours.is_finite() && hours > 0.0) {
+        return Err(format!(
+            "--hours must be a positive number of hours, not {hours}"
+        ));
+    }
+    let runs: Vec<(String, itpms_sim::SimConfig)> = soak_hours(hours)
+        .into_iter()
+        .map(|(label, mut cfg)| {
+            cfg.vehicle = vehicle.clone();
+            (label, cfg)
+        })
+        .collect();
+    let bar = ProgressBar::new(runs.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}")
+            .map_err(|e| e.to_string())?,
+    );
+    let results = par_map(&runs, |(label, cfg)| {
+        let r = soak_run(config, label, cfg.clone());
+        bar.inc(1);
+        r
+    });
+    bar.finish_and_clear();
+    let detail: Vec<SoakRun> = results.into_iter().collect::<Result<_, _>>()?;
+    let driving_hours: f64 = detail.iter().map(|r| r.driving_h).sum();
+    let alarms = detail.iter().filter(|r| r.tell_tale_at_s.is_some()).count();
+    let suspension = detail.iter().filter(|r| r.suspension_findings > 0).count();
+    let malfunction_hours = detail.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0;
+    println!(
+        "itpms evaluate --suite soak: {} fault-free runs of 2 h, {driving_hours:.1} h of driving",
+        detail.len()
+    );
+    println!(
+        "  false deflation alarms: {alarms} ({:.2} per 1000 h)",
+        alarms as f64 / driving_hours.max(1e-9) * 1000.0
+    );
+    println!("  runs with a spring or damper finding: {suspension}");
+    println!(
+        "  malfunction indication lit: {malfunction_hours:.2} h of driving ({:.3} %), in {} runs",
+        malfunction_hours / driving_hours.max(1e-9) * 100.0,
+        detail.iter().filter(|r| r.malfunction_s > 0.0).count()
+    );
+    // Per cycle.
+    let mut cycles: Vec<String> = Vec::new();
+    for r in &detail {
+        let c = r.label.split(',').next().unwrap_or("").to_string();
+        if !cycles.contains(&c) {
+            cycles.push(c);
+        }
+    }
+    println!(
+        "  {:12} {:>6} {:>9} {:>7} {:>13}",
+        "cycle", "runs", "driving_h", "alarms", "malfunction_h"
+    );
+    for c in &cycles {
+        let sub: Vec<&SoakRun> = detail
+            .iter()
+            .filter(|r| r.label.starts_with(c.as_str()))
+            .collect();
+        println!(
+            "  {:12} {:>6} {:>9.1} {:>7} {:>13.2}",
+            c,
+            sub.len(),
+            sub.iter().map(|r| r.driving_h).sum::<f64>(),
+            sub.iter().filter(|r| r.tell_tale_at_s.is_some()).count(),
+            sub.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0
+        );
+    }
+    for r in detail.iter().filter(|r| {
+        r.tell_tale_at_s.is_some() || r.suspension_findings > 0 || r.malfunction_s > 0.0
+    }) {
+        println!(
+            "  {} (seed {}): tell-tale {}, suspension findings {}, malfunction {:.0} s",
+            r.label,
+            r.seed,
+            r.tell_tale_at_s
+                .map_or("off".to_string(), |t| format!("lit at {t:.0} s")),
+            r.suspension_findings,
+            r.malfunction_s
+        );
+    }
+    let report = SoakReport {
+        runs: detail.len(),
+        driving_hours,
+        false_deflation_alarms: alarms,
+        false_deflation_alarms_per_1000h: alarms as f64 / driving_hours.max(1e-9) * 1000.0,
+        false_suspension_findings: suspension,
+        malfunction_hours,
+        runs_detail: detail,
+    };
+    if let Some(path) = json {
+        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    if alarms > 0 {
+        return Err(format!("{alarms} false deflation alarms in the soak"));
+    }
+    Ok(())
+}
