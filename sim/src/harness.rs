@@ -164,17 +164,7 @@ pub const SOAK_RUN_S: f64 = 7200.0;
 /// bends and braking, urban speeds below 30 km/h, towing, overload). Each run comes with the
 /// name of its cycle and of its events.
 pub fn soak_hours(hours: f64) -> Vec<(String, SimConfig)> {
-    let cycles = [
-        Cycle::Urban,
-        Cycle::Rural,
-        Cycle::Motorway,
-        Cycle::Mountain,
-        Cycle::Winter,
-        Cycle::Rough,
-        Cycle::Mixed,
-        Cycle::Regulation,
-        Cycle::Fmvss138,
-    ];
+    let cycles = Cycle::ALL;
     let events: [(&str, &[&str]); 8] = [
         ("none", &[]),
         (
