@@ -11,9 +11,12 @@
 //! - a spike: a tick more than `spike_fraction` away from the median of the four, reached
 //!   faster than any wheel accelerates (`max_wheel_accel_radps2`; a wheel spinning up under
 //!   traction, which also leaves the median, takes several ticks);
-//! - a sustained offset: more than `max_offset_fraction` from the median for
-//!   `offset_hold_s` of straight, steady driving (no braking or slip control, little lateral
-//!   and longitudinal acceleration), which a biased sensor shows at once;
+//! - a sustained offset from the other wheel of the same axle: their ratio, smoothed over
+//!   about 2 s, more than `max_offset_fraction` from 1 for `offset_hold_s` of straight,
+//!   steady driving (no braking or slip control, little lateral and longitudinal
+//!   acceleration), which a biased sensor shows at once (traction slip on a slippery road
+//!   moves both wheels of the driven axle, and a hopping wheel on a rough road averages
+//!   out);
 //! - a stuck value: the same bits for as long as the other wheels changed theirs on
 //!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
 //! - a wheel speed the bus flags invalid (or whose message timed out).
@@ -32,13 +35,14 @@ use serde::{Deserialize, Serialize};
 pub struct HealthParams {
     /// Whether the monitor runs (off: every signal passes as it is).
     pub enabled: bool,
-    /// A tick this far from the median of the four wheel speeds is a spike (0.15 = 15 %)
-    /// if it got there faster than `max_wheel_accel_radps2`.
+    /// A tick this far from the median of the four wheel speeds is a spike (0.5 = 50 %) if it
+    /// got there faster than `max_wheel_accel_radps2` (on very rough roads a hopping wheel
+    /// dips 20 % within a tick).
     pub spike_fraction: f64,
-    /// The fastest a wheel's speed changes, rad/s^2 (a spinning or locking wheel reaches a
-    /// few hundred).
+    /// The fastest a wheel's speed changes, rad/s^2 (a spinning, locking or hopping wheel
+    /// reaches several hundred).
     pub max_wheel_accel_radps2: f64,
-    /// A steady offset beyond this from the median is not a tyre (0.03 = 3 %).
+    /// A steady offset beyond this from the axle partner is not a tyre (0.03 = 3 %).
     pub max_offset_fraction: f64,
     /// How long the offset must hold in straight, steady driving, s.
     pub offset_hold_s: f64,
@@ -56,8 +60,8 @@ impl Default for HealthParams {
     fn default() -> Self {
         HealthParams {
             enabled: true,
-            spike_fraction: 0.15,
-            max_wheel_accel_radps2: 1000.0,
+            spike_fraction: 0.5,
+            max_wheel_accel_radps2: 2000.0,
             max_offset_fraction: 0.03,
             offset_hold_s: 5.0,
             recover_after_s: 60.0,
@@ -111,6 +115,8 @@ pub struct SignalHealth {
     previous: PerWheel<f64>,
     held: PerWheel<u32>,
     fault: bool,
+    /// Per wheel: its speed over its axle partner's, less 1, smoothed.
+    offset: PerWheel<f64>,
 }
 
 /// Number of values in [`SignalHealth::state`].
@@ -127,6 +133,7 @@ impl SignalHealth {
             previous: PerWheel::splat(f64::NAN),
             held: PerWheel::splat(0),
             fault: false,
+            offset: PerWheel::splat(0.0),
         }
     }
 
@@ -173,6 +180,7 @@ impl SignalHealth {
         let continuous = dt > 0.0 && dt <= 0.5;
         if !continuous {
             self.held = PerWheel::splat(0);
+            self.offset = PerWheel::splat(0.0);
         }
         if t.is_finite() && (self.last_time_s.is_nan() || t >= self.last_time_s) {
             self.last_time_s = t;
@@ -241,10 +249,22 @@ impl SignalHealth {
             if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * dt {
                 flag[w] = true;
             }
+            let partner = match w {
+                Wheel::FL => Wheel::FR,
+                Wheel::FR => Wheel::FL,
+                Wheel::RL => Wheel::RR,
+                Wheel::RR => Wheel::RL,
+            };
+            if let Some(other) = speeds[partner].finite()
+                && continuous
+            {
+                let a = (dt / 2.0).min(1.0);
+                self.offset[w] += a * ((v / other - 1.0) - self.offset[w]);
+            }
             if !steady {
                 continue;
             }
-            if deviation > p.max_offset_fraction {
+            if self.offset[w].abs() > p.max_offset_fraction {
                 if self.offset_since_s[w].is_nan() {
                     self.offset_since_s[w] = now;
                 }
@@ -304,8 +324,17 @@ mod tests {
                 flagged_at = Some(t);
             }
         }
+        // The smoothed ratio (0.5 % per tick of the way) climbs from 0.5 % past 3 % after
+        // n ticks, then 5 s of holding.
+        let ticks = |from: f64, to: f64, level: f64| {
+            ((to - level) / (to - from)).ln() / (1.0f64 - 0.005).ln()
+        };
+        let rise_s = ticks(70.35 / 70.0 - 1.0, 0.05, 0.03) * 0.01;
         let at = flagged_at.unwrap();
-        assert!((at - 25.0).abs() < 0.02, "{at}");
+        assert!(
+            (at - (20.0 + rise_s + 5.0)).abs() < 0.02,
+            "{at} vs {rise_s}"
+        );
         let mut back_at = None;
         for k in 3000..12_000 {
             let t = f64::from(k) * 0.01;
@@ -314,7 +343,13 @@ mod tests {
                 back_at = Some(t);
             }
         }
-        assert!((back_at.unwrap() - 90.0).abs() < 0.02, "{back_at:?}");
+        // Flagged until the smoothed ratio falls back under 3 %, then a minute more.
+        let fall_s = ticks(0.05, 0.0, 0.03) * 0.01;
+        let back = back_at.unwrap();
+        assert!(
+            (back - (30.0 + fall_s + 60.0)).abs() < 0.02,
+            "{back} vs {fall_s}"
+        );
     }
 
     #[test]
@@ -341,7 +376,7 @@ mod tests {
     fn spikes_and_non_finite_values_are_flagged_at_once() {
         let mut h = SignalHealth::new(HealthParams::default());
         h.filter(&tick(0.0, [70.0; 4]));
-        let out = h.filter(&tick(0.01, [70.0, 95.0, 70.0, 70.0]));
+        let out = h.filter(&tick(0.01, [70.0, 150.0, 70.0, 70.0]));
         assert!(!out.wheel_speed_radps.fr.is_valid() && out.wheel_speed_radps.fl.is_valid());
         let out = h.filter(&tick(0.02, [70.0, 70.0, f64::INFINITY, 70.0]));
         assert!(!out.wheel_speed_radps.rl.is_valid() && h.flagged(Wheel::FR));
