@@ -170,9 +170,15 @@ impl SignalHealth {
     /// Checks one tick and returns it with the wheel speeds of flagged wheels invalid and
     /// their high-rate blocks removed.
     pub fn filter<'a>(&mut self, sample: &VehicleSample<'a>) -> VehicleSample<'a> {
+        self.check(sample).unwrap_or(*sample)
+    }
+
+    /// Checks one tick; `Some` with the changed sample only when a wheel is flagged (most
+    /// ticks pass as they are, without a copy).
+    pub fn check<'a>(&mut self, sample: &VehicleSample<'a>) -> Option<VehicleSample<'a>> {
         let p = self.params;
         if !p.enabled {
-            return *sample;
+            return None;
         }
         let t = sample.time_s;
         let dt = t - self.last_time_s;
@@ -276,16 +282,17 @@ impl SignalHealth {
             }
         }
         self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
-        let mut out = *sample;
         self.fault = speeds.iter().any(|(_, s)| matches!(s, Signal::Invalid));
+        let mut out: Option<VehicleSample<'a>> = None;
         for w in Wheel::ALL {
             if flag[w] {
                 self.bad_until_s[w] = now + p.recover_after_s;
             }
             if self.flagged(w) {
                 self.fault = true;
-                out.wheel_speed_radps[w] = Signal::Invalid;
-                out.wheel_speed_high_rate[w] = None;
+                let o = out.get_or_insert(*sample);
+                o.wheel_speed_radps[w] = Signal::Invalid;
+                o.wheel_speed_high_rate[w] = None;
             }
         }
         out

@@ -329,8 +329,8 @@ impl Supervisor {
 
     /// Processes one tick and returns the diagnosis.
     pub fn update(&mut self, sample: &VehicleSample<'_>) -> &Diagnosis {
-        let filtered = self.health.filter(sample);
-        let sample = &filtered;
+        let filtered = self.health.check(sample);
+        let sample = filtered.as_ref().unwrap_or(sample);
         let increasing = sample.time_s.is_finite()
             && (self.last_time_s.is_nan() || sample.time_s > self.last_time_s);
         let ctx = *self.context.update(sample);
