@@ -11,11 +11,42 @@ pub fn itpms(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-/// A path `name` in a temporary folder of this test process.
-pub fn temp(name: &str) -> std::path::PathBuf {
+/// A path `name` in a temporary folder of this test process; the file (or folder) is
+/// removed when the value is dropped, so test runs leave no drives behind (some written here
+/// are a hundred megabytes; the empty folder stays, as other tests may be writing into it).
+pub fn temp(name: &str) -> TempPath {
     let dir = std::env::temp_dir().join(format!("itpms-cli-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    dir.join(name)
+    TempPath(dir.join(name))
+}
+
+/// A temporary path, removed on drop (see [`temp`]).
+pub struct TempPath(std::path::PathBuf);
+
+impl std::ops::Deref for TempPath {
+    type Target = std::path::Path;
+    fn deref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::path::Path> for TempPath {
+    fn as_ref(&self) -> &std::path::Path {
+        &self.0
+    }
+}
+
+impl AsRef<std::ffi::OsStr> for TempPath {
+    fn as_ref(&self) -> &std::ffi::OsStr {
+        self.0.as_os_str()
+    }
+}
+
+impl Drop for TempPath {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// The numbers of a JSON array.
