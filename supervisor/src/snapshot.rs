@@ -12,9 +12,10 @@ use itpms_core::Error;
 
 /// The magic that opens every snapshot.
 pub const MAGIC: &[u8; 8] = b"ITPMSSUP";
-/// The format version written. Version 2 added the relearning state after lost state; a
-/// version-1 snapshot is read as one taken in normal running.
-pub const FORMAT_VERSION: u16 = 2;
+/// The format version written. Version 2 added the relearning state after lost state (a
+/// version-1 snapshot is read as one taken in normal running); version 3 the deflation
+/// evidence suspected of being a load change (none in older snapshots).
+pub const FORMAT_VERSION: u16 = 3;
 /// The oldest format version still read.
 pub const OLDEST_FORMAT_VERSION: u16 = 1;
 

@@ -33,9 +33,11 @@ pub struct DecisionParams {
     /// For this long after a load-change event (a door opened at a standstill, or a long
     /// stop), and after load evidence was decided until the next reset, a deflated tyre needs
     /// two detectors that each see it, s: added mass shrinks the radii of the wheels that
-    /// carry it, as air loss does. The default, 60 min, covers the load-sensitivity
-    /// detector's time to tell added load from deflation (median 20 min, up to 58 min in its
-    /// acceptance runs).
+    /// carry it, as air loss does. Deflation evidence that began to build in that time stays
+    /// so after it, until it has fallen back to nothing (a radius that shrank with the load
+    /// stays shrunk while the load is carried). The default, 60 min, covers the
+    /// load-sensitivity detector's time to tell added load from deflation (median 20 min, up
+    /// to 58 min in its acceptance runs).
     pub load_confirm_s: f64,
     /// The share of the decision level each of those two detectors must reach on its own.
     pub agreement: f64,
@@ -140,6 +142,10 @@ pub struct Supervisor {
     load_event_active: bool,
     /// Load evidence was decided since the last reset.
     load_confounded: bool,
+    /// Per detector: the wheels whose deflation evidence began to build while a load change
+    /// could explain it. It stays suspect after the load-change period, until it has fallen
+    /// back to nothing: a radius that shrank with added mass stays shrunk.
+    load_suspect: Vec<WheelSet>,
     unhealthy_s: f64,
     healthy_s: f64,
     /// The stored state was lost (a damaged or unreadable snapshot): everything relearns,
@@ -223,6 +229,7 @@ impl Supervisor {
             load_event_s: f64::NEG_INFINITY,
             load_event_active: false,
             load_confounded: false,
+            load_suspect: vec![WheelSet::EMPTY; n],
             unhealthy_s: 0.0,
             healthy_s: 0.0,
             relearning: false,
@@ -292,6 +299,7 @@ impl Supervisor {
         self.latched.finding = None;
         self.all_four_since_s = None;
         self.load_confounded = false;
+        self.load_suspect.fill(WheelSet::EMPTY);
         self.load_event_s = f64::NEG_INFINITY;
         self.diagnosis.tell_tale = false;
         self.diagnosis.finding = None;
@@ -507,19 +515,31 @@ impl Supervisor {
             self.load_confounded = true;
         }
         let confounded = self.load_confounded || t - self.load_event_s < p.load_confirm_s;
+        // Deflation evidence that began to build in that period stays suspect until it has
+        // gone again, however long that takes.
+        let mut suspect = WheelSet::EMPTY;
+        for (a, s) in self.accumulated.iter().zip(&mut self.load_suspect) {
+            *s = Wheel::ALL
+                .into_iter()
+                .filter(|&w| a[w][Hypothesis::Deflation] > 0.0 && (confounded || s.contains(w)))
+                .fold(WheelSet::EMPTY, WheelSet::with);
+            suspect = suspect.union(*s);
+        }
         let mut deflated = self.wheels_at(Hypothesis::Deflation);
-        if confounded {
+        if confounded || !suspect.is_empty() {
             // Then a deflated tyre needs two detectors that each see it on their own (added
             // mass moves the radii, not the torsional resonance).
             let level = p.agreement * DECISION_LEVEL;
             deflated = deflated
                 .iter()
                 .filter(|&w| {
-                    self.accumulated
-                        .iter()
-                        .filter(|a| a[w][Hypothesis::Deflation] >= level)
-                        .count()
-                        >= 2
+                    (!confounded && !suspect.contains(w))
+                        || self
+                            .accumulated
+                            .iter()
+                            .filter(|a| a[w][Hypothesis::Deflation] >= level)
+                            .count()
+                            >= 2
                 })
                 .fold(WheelSet::EMPTY, WheelSet::with);
         }
@@ -681,6 +701,10 @@ impl Supervisor {
         for x in self.health.state() {
             w.f64(x);
         }
+        // Format 3.
+        for s in &self.load_suspect {
+            w.u64(u64::from(s.bits()));
+        }
         w.finish()
     }
 
@@ -778,6 +802,20 @@ impl Supervisor {
         } else {
             (false, 0.0, 0.01, 0.0, 0.0)
         };
+        // Formats 1 and 2 had no suspect evidence: what was accumulated in a load-change
+        // period still open is suspect anyway, and evidence from before it is taken as it
+        // was then.
+        let mut load_suspect = vec![WheelSet::EMPTY; self.detectors.len()];
+        if r.version() >= 3 {
+            for s in &mut load_suspect {
+                let bits = r.u64()?;
+                *s = u8::try_from(bits)
+                    .ok()
+                    .filter(|b| *b <= WheelSet::ALL.bits())
+                    .map(WheelSet::from_bits)
+                    .ok_or_else(|| snapshot_error("supervisor", "a wheel set is out of range"))?;
+            }
+        }
         r.finish()?;
         // Detector states are checked by the detectors themselves; a failure leaves the
         // already restored ones restored, so restore into a scratch copy first is not
@@ -821,6 +859,7 @@ impl Supervisor {
         };
         self.load_event_active = load_event_active;
         self.load_confounded = load_confounded;
+        self.load_suspect = load_suspect;
         self.magnitudes = magnitudes;
         self.unhealthy_s = if unhealthy.is_finite() {
             unhealthy

@@ -435,6 +435,52 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
     }
 }
 
+/// Deflation evidence that began to build in the load-change period after a door event stays
+/// suspect after that period (a radius that shrank with added mass stays shrunk): one
+/// detector alone does not light the lamp for it, however long it lasts. Once that evidence
+/// has gone, a new deflation seen by one detector does.
+#[test]
+fn evidence_that_began_with_a_load_change_stays_suspect_until_it_has_gone() {
+    let d: Vec<Box<dyn Detector>> = vec![Box::new(Scripted::new(
+        "radius",
+        1.0,
+        Hypothesis::Deflation,
+        (5.0, 100.0),
+    ))];
+    let mut p = params(FusionConfig::default());
+    p.decision.load_confirm_s = 30.0;
+    let mut s = Supervisor::new(p, d).unwrap();
+    let mut t = 0.0;
+    let mut feed = |s: &mut Supervisor, speeds: [f64; 4], door: bool, seconds: f64| {
+        let end = t + seconds;
+        while t < end {
+            t += 0.1;
+            s.update(&VehicleSample {
+                door_open: Signal::Valid(door),
+                ..sample(t, speeds.map(Signal::Valid))
+            });
+        }
+    };
+    feed(&mut s, [60.0; 4], false, 10.0);
+    feed(&mut s, [0.0; 4], true, 10.0);
+    // The rear right's evidence starts at once and lasts ten times the period.
+    feed(&mut s, [60.0, 60.0, 60.0, 62.0], false, 300.0);
+    assert!(!s.diagnosis().tell_tale, "{:?}", s.diagnosis().finding);
+    // It goes (the load is taken off on the move, say); then a tyre loses air.
+    feed(&mut s, [58.0; 4], false, 400.0);
+    assert!(!s.diagnosis().tell_tale);
+    feed(&mut s, [60.0, 60.0, 60.0, 62.0], false, 120.0);
+    let d = s.diagnosis();
+    assert!(
+        d.tell_tale,
+        "a deflation after the period is seen by one detector"
+    );
+    assert_eq!(
+        d.finding.unwrap().wheels,
+        itpms_core::WheelSet::single(Wheel::RR)
+    );
+}
+
 /// A wheel-speed sensor that stays invalid while the car drives lights the malfunction
 /// indication after `malfunction_after_s` (with the signal-health monitor off: it would
 /// light it after `sensor_fault_after_s`), and it goes off a minute after the signal

@@ -247,22 +247,30 @@ fn resealed(mut bytes: Vec<u8>) -> Vec<u8> {
 
 #[test]
 fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
-    // Format 1 (before the relearning state): read as taken in normal running.
+    // Format 1 (before the relearning state) is read as taken in normal running, format 2
+    // (before the suspect load evidence) as holding none.
+    for (file, version) in [
+        ("detectors/bundle/tests/data/snapshot_format_1.bin", 1u16),
+        ("detectors/bundle/tests/data/snapshot_format_2.bin", 2),
+    ] {
+        let old = std::fs::read(repo(file)).unwrap();
+        assert_eq!(u16::from_le_bytes([old[8], old[9]]), version);
+        let mut s = default_supervisor();
+        s.restore(&old)
+            .unwrap_or_else(|e| panic!("a format-{version} snapshot is migrated: {e}"));
+        assert!(!s.is_relearning());
+        let now = s.snapshot();
+        assert_eq!(
+            u16::from_le_bytes([now[8], now[9]]),
+            itpms_supervisor::FORMAT_VERSION
+        );
+        // Its state came through: the same as restoring it again.
+        let mut t = default_supervisor();
+        t.restore(&now).unwrap();
+        assert_eq!(t.snapshot(), now);
+    }
     let v1 = std::fs::read(repo("detectors/bundle/tests/data/snapshot_format_1.bin")).unwrap();
-    assert_eq!(u16::from_le_bytes([v1[8], v1[9]]), 1);
-    let mut s = default_supervisor();
-    s.restore(&v1).expect("a format-1 snapshot is migrated");
-    assert!(!s.is_relearning());
-    let now = s.snapshot();
-    assert_eq!(
-        u16::from_le_bytes([now[8], now[9]]),
-        itpms_supervisor::FORMAT_VERSION
-    );
-    // Its state came through: the same as restoring it again.
-    let mut t = default_supervisor();
-    t.restore(&now).unwrap();
-    assert_eq!(t.snapshot(), now);
-    for version in [0u16, 3, 999] {
+    for version in [0u16, 4, 999] {
         let mut b = v1.clone();
         b[8..10].copy_from_slice(&version.to_le_bytes());
         let e = default_supervisor()
@@ -271,7 +279,7 @@ fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
             .to_string();
         assert!(
             e.contains(&format!("format version {version} is not supported"))
-                && e.contains("reads versions 1 to 2"),
+                && e.contains("reads versions 1 to 3"),
             "{e}"
         );
     }

@@ -16,7 +16,11 @@
 //!   `a_t = a_x + k_drag v^2 + k_roll` (the longitudinal accelerometer also feels the grade, as
 //!   the tyres do). The slip slope `s` depends on the road's friction, so it is tracked with a
 //!   forgetting factor while the intercept `b` at zero traction, the pure radius difference, is
-//!   compared with its value at the end of learning.
+//!   compared with its value at the end of learning. At steady traction a changed slip slope
+//!   cannot be told from a changed intercept: when the tyres were learned on a low-friction
+//!   road (a learned slope steeper than `dry_slip_slope_per_mps2`), the part of the change
+//!   that the low-friction part of the slope, off by `slip_slope_spread` of itself, explains
+//!   is not counted (a dead band: none on a dry road, most of the contrast on snow).
 //!
 //! Braking, slip control, hard acceleration, strong cornering and low speed are left out.
 //! Relative radii cannot see a change common to all four, so the detector takes the
@@ -71,6 +75,18 @@ pub struct RadiusParams {
     pub low_friction_hold_s: f64,
     /// Excess slip of the driven axle that means low friction (fraction).
     pub slip_limit: f64,
+    /// Slip slope of the driven axle on a dry road, per m/s^2 of tractive acceleration (the
+    /// axle contrast's change; about `1 / (g x driven axle's load share x normalised
+    /// longitudinal slip stiffness)`, 0.010-0.015 for a passenger car). A learned slope
+    /// steeper than this means the tyres were learned on a low-friction road.
+    pub dry_slip_slope_per_mps2: f64,
+    /// How far the slip slope may stray from the learned one without the detector noticing,
+    /// as a fraction of the learned slope's excess over the dry one: on snow and ice the slip
+    /// moves with the friction, which changes along the road by as much as itself, and at
+    /// steady traction a changed slip cannot be told from a changed radius. The part of the
+    /// axle contrast that this much more or less slip explains at the block's traction is not
+    /// counted as a radius change (nothing on a dry road; most of it on snow).
+    pub slip_slope_spread: f64,
     /// Length of the evidence blocks, s of valid driving.
     pub block_s: f64,
     /// Radius decrease still taken as nominal: load, warm-up and model error (fraction;
@@ -104,6 +120,8 @@ impl Default for RadiusParams {
             axle_max_traction_mps2: 0.6,
             low_friction_hold_s: 600.0,
             slip_limit: 0.01,
+            dry_slip_slope_per_mps2: 0.015,
+            slip_slope_spread: 1.0,
             block_s: 1.0,
             tolerance: 0.002,
             shift: 0.005,
@@ -128,6 +146,13 @@ impl RadiusParams {
         Error::check_positive("axle_max_traction_mps2", self.axle_max_traction_mps2)?;
         Error::check_range("low_friction_hold_s", self.low_friction_hold_s, 0.0, 1e6)?;
         Error::check_positive("slip_limit", self.slip_limit)?;
+        Error::check_range(
+            "dry_slip_slope_per_mps2",
+            self.dry_slip_slope_per_mps2,
+            0.0,
+            1.0,
+        )?;
+        Error::check_range("slip_slope_spread", self.slip_slope_spread, 0.0, 10.0)?;
         Error::check_range("block_s", self.block_s, 0.05, 60.0)?;
         Error::check_range("tolerance", self.tolerance, 0.0, 0.05)?;
         Error::check_range("shift", self.shift, self.tolerance + 1e-6, 0.1)?;
@@ -463,7 +488,16 @@ impl Detector for RadiusDeviation {
         self.block_axle = 0.0;
         self.block_axle_n = 0;
         self.last_contrasts = [front, rear, axle_change];
-        let block_mean = wheels_from_contrasts(front, rear, axle_change);
+        let traction_rms = libm::sqrt(self.block_traction2 / axle_n.max(1) as f64);
+        self.block_traction2 = 0.0;
+        // What a slip slope off by `slip_slope_spread` of the learned one's low-friction part
+        // would explain at this traction is not taken as a radius difference between axles.
+        let low_friction_slope =
+            (libm::fabs(self.slope_baseline) - p.dry_slip_slope_per_mps2).max(0.0);
+        let slip_band = p.slip_slope_spread * low_friction_slope * traction_rms;
+        let axle_radius =
+            libm::copysign((libm::fabs(axle_change) - slip_band).max(0.0), axle_change);
+        let block_mean = wheels_from_contrasts(front, rear, axle_radius);
         let k = (elapsed / p.smoothing_s).min(1.0);
         for w in Wheel::ALL {
             self.smoothed[w] = if self.smoothed_init {
@@ -476,8 +510,6 @@ impl Detector for RadiusDeviation {
         let offset = self.offset();
         // The slip slope follows the friction; while it differs from the learned one, the
         // intercept is only as good as the slope change times the traction it was seen at.
-        let traction_rms = libm::sqrt(self.block_traction2 / axle_n.max(1) as f64);
-        self.block_traction2 = 0.0;
         let slope_error = (self.axle.theta()[1] - self.slope_baseline) * traction_rms;
         // A block without low-traction driving says nothing about the axle contrast.
         let axle_var = if axle_n == 0 {
