@@ -39,7 +39,11 @@ pub struct DecisionParams {
     /// load-sensitivity detector's time to tell added load from deflation (median 20 min, up
     /// to 58 min in its acceptance runs).
     pub load_confirm_s: f64,
-    /// The share of the decision level each of those two detectors must reach on its own.
+    /// The share of the decision level each of those two detectors must reach on its own
+    /// while a load change is possible. Once load evidence has been decided, each must reach
+    /// the whole level: the radius methods' evidence is then explained by the load (thousands
+    /// of times the level after an hour with 400 kg), and beside it half the level was
+    /// reached by the wheel spectrum's fault-free excursions.
     pub agreement: f64,
     /// Driving time with a failing wheel-speed sensor (see [`crate::health`]) or a failing
     /// bus clock after which the malfunction indication lights, s: a fault seen as such
@@ -529,7 +533,11 @@ impl Supervisor {
         if confounded || !suspect.is_empty() {
             // Then a deflated tyre needs two detectors that each see it on their own (added
             // mass moves the radii, not the torsional resonance).
-            let level = p.agreement * DECISION_LEVEL;
+            let level = if self.load_confounded {
+                DECISION_LEVEL
+            } else {
+                p.agreement * DECISION_LEVEL
+            };
             deflated = deflated
                 .iter()
                 .filter(|&w| {

@@ -50,6 +50,15 @@ use itpms_core::{
 const AXLE_FLOOR: f64 = 0.001;
 /// Uncertainty of the axle contrast in a block that did not see it, fraction of radius.
 const AXLE_UNKNOWN: f64 = 0.02;
+/// Cornering is monitored up to this many times the RMS lateral acceleration the side-contrast
+/// model was learned on, or [`TRUSTED_LAT_MPS2`] if that is more: beyond both the frozen model
+/// extrapolates (learned on near-straight roads, its cornering slope is set by whatever else
+/// moved the contrast, and a curve at 3 m/s^2 then left a 1 % residual).
+const LEARNED_LAT_FACTOR: f64 = 3.0;
+/// Lateral acceleration up to which the side-contrast model is trusted however little
+/// cornering it was learned on, m/s^2 (the radius change with lateral load transfer is
+/// linear there).
+const TRUSTED_LAT_MPS2: f64 = 2.0;
 /// Ticks over which wheel-speed noise stays correlated (road, wheel hop, encoder), about
 /// 0.1 s at the usual 12 ms tick.
 const TICK_CORRELATION: f64 = 8.0;
@@ -171,6 +180,7 @@ impl RadiusParams {
             zone,
             clock: TickClock::new(0.5),
             learned_s: 0.0,
+            lat_range_mps2: f64::INFINITY,
             side: [side; 2],
             axle,
             axle_baseline: 0.0,
@@ -206,6 +216,9 @@ pub struct RadiusDeviation {
     zone: OperatingZone,
     clock: TickClock,
     learned_s: f64,
+    /// Largest |lateral acceleration| monitored after learning (see [`LEARNED_LAT_FACTOR`]),
+    /// m/s^2; derived from the side-contrast models, not stored.
+    lat_range_mps2: f64,
     /// Side-contrast models, front and rear (frozen after learning).
     side: [Rls<3>; 2],
     /// Axle-contrast model `[intercept, slip slope]` (tracked with forgetting).
@@ -237,6 +250,21 @@ pub struct RadiusDeviation {
     excess_time_s: f64,
     last_contrasts: [f64; 3],
     cusum: PerWheel<Cusum>,
+}
+
+/// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
+/// `(sum phi phi^T + I)^-1` with `phi = [1, a_y, a_t a_y]`, so its inverse holds the number of
+/// ticks and the sum of `a_y^2` it was learned on. Unbounded if that cannot be told.
+fn learned_lat_range(model: &Rls<3>) -> f64 {
+    let Some(info) = model.covariance().try_inverse() else {
+        return f64::INFINITY;
+    };
+    let (n, sum_ay2) = (info.m11 - 1.0, info.m22 - 1.0);
+    if n > 0.0 && sum_ay2 >= 0.0 && n.is_finite() && sum_ay2.is_finite() {
+        (LEARNED_LAT_FACTOR * libm::sqrt(sum_ay2 / n)).max(TRUSTED_LAT_MPS2)
+    } else {
+        f64::INFINITY
+    }
 }
 
 /// Per-wheel relative residuals from the contrasts (they sum to zero).
@@ -373,7 +401,9 @@ impl Detector for RadiusDeviation {
                 self.low_friction_until_s = sample.time_s + p.low_friction_hold_s;
             }
         }
-        if sample.time_s < self.low_friction_until_s {
+        if sample.time_s < self.low_friction_until_s
+            || (self.learned() && libm::fabs(a_y) > self.lat_range_mps2)
+        {
             return Evidence::unavailable(Unavailable::OutsideConditions);
         }
         let dt = self.block.tick(sample.time_s);
@@ -419,6 +449,11 @@ impl Detector for RadiusDeviation {
                 // road's friction; its intercept is compared with this baseline.
                 self.axle_baseline = self.axle.theta()[0];
                 self.slope_baseline = self.axle.theta()[1];
+                self.lat_range_mps2 = self
+                    .side
+                    .iter()
+                    .map(learned_lat_range)
+                    .fold(f64::INFINITY, f64::min);
                 let ticks = p.axle_memory_s / 0.012;
                 if let Ok(tracking) = Rls::new(*self.axle.theta(), 1.0, 1.0 - 1.0 / ticks) {
                     let cov = *self.axle.covariance();
@@ -661,6 +696,14 @@ impl Detector for RadiusDeviation {
         }
         next.block.forget();
         next.clear_block_sums();
+        next.lat_range_mps2 = if next.learned() {
+            next.side
+                .iter()
+                .map(learned_lat_range)
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            f64::INFINITY
+        };
         next.axle_running = running.map(|x| if x.is_finite() { x } else { 0.0 });
         next.low_friction_until_s = if low_friction_until_s.is_nan() {
             f64::NEG_INFINITY

@@ -220,5 +220,21 @@ fn a_slip_change_on_snow_is_not_a_deflation() {
     assert_eq!(run(RadiusParams::default().slip_slope_spread), None);
     let (at, wheels) = run(0.0).expect("without the dead band the rear tyres are taken as flat");
     let rear = WheelSet::axle(itpms_core::Axle::Rear);
-    assert!(!wheels.is_empty() && rear.union(wheels) == rear, "{wheels:?} at {at} s");
+    assert!(
+        !wheels.is_empty() && rear.union(wheels) == rear,
+        "{wheels:?} at {at} s"
+    );
+}
+
+/// Tyres learned on near-straight roads (RMS lateral acceleration 0.25 m/s^2 in the first
+/// 10 min of the mixed cycle), then curves at 3 m/s^2: the frozen side-contrast model would
+/// extrapolate there (a 1 % residual, both axles, the sign of the curve) and took the front
+/// left for deflated at 2373 s of this fault-free soak drive (seed 900285); the detector
+/// monitors cornering only up to three times the learned RMS, or 2 m/s^2.
+#[test]
+fn curves_sharper_than_the_learning_saw_are_not_a_deflation() {
+    let cfg = SimConfig::new(Cycle::Mixed, 2500.0, 900_285);
+    let mut d = RadiusDeviation::new().unwrap();
+    let out = run_detector(cfg, &mut d, RadiusDeviation::alarm, 0.0).unwrap();
+    assert_eq!(out.first_alarm, None);
 }
