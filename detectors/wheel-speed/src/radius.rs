@@ -22,7 +22,9 @@
 //!   that the low-friction part of the slope, off by `slip_slope_spread` of itself, explains
 //!   is not counted (a dead band: none on a dry road, most of the contrast on snow).
 //!
-//! Braking, slip control, hard acceleration, strong cornering and low speed are left out.
+//! Braking, slip control, hard acceleration, strong cornering and low speed are left out, and
+//! so are curves sharper than three times the RMS lateral acceleration of the learning (or
+//! 2 m/s^2): the frozen side-contrast model does not extrapolate.
 //! Relative radii cannot see a change common to all four, so the detector takes the
 //! least-changed tyre as unchanged (`dr_i = e_i - max_j e_j`), which isolates one, two (axle,
 //! side, diagonal) or three deflated tyres. With GPS speed, the absolute radius of the
@@ -326,6 +328,14 @@ impl RadiusDeviation {
         }
     }
 
+    /// The lateral acceleration up to which both side-contrast models are trusted.
+    fn learned_lat_range(&self) -> f64 {
+        self.side
+            .iter()
+            .map(learned_lat_range)
+            .fold(f64::INFINITY, f64::min)
+    }
+
     /// Empties the sums of the block in progress.
     fn clear_block_sums(&mut self) {
         self.block_side = [0.0; 2];
@@ -449,11 +459,7 @@ impl Detector for RadiusDeviation {
                 // road's friction; its intercept is compared with this baseline.
                 self.axle_baseline = self.axle.theta()[0];
                 self.slope_baseline = self.axle.theta()[1];
-                self.lat_range_mps2 = self
-                    .side
-                    .iter()
-                    .map(learned_lat_range)
-                    .fold(f64::INFINITY, f64::min);
+                self.lat_range_mps2 = self.learned_lat_range();
                 let ticks = p.axle_memory_s / 0.012;
                 if let Ok(tracking) = Rls::new(*self.axle.theta(), 1.0, 1.0 - 1.0 / ticks) {
                     let cov = *self.axle.covariance();
@@ -697,10 +703,7 @@ impl Detector for RadiusDeviation {
         next.block.forget();
         next.clear_block_sums();
         next.lat_range_mps2 = if next.learned() {
-            next.side
-                .iter()
-                .map(learned_lat_range)
-                .fold(f64::INFINITY, f64::min)
+            next.learned_lat_range()
         } else {
             f64::INFINITY
         };
