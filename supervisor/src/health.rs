@@ -12,8 +12,9 @@
 //!   faster than any wheel accelerates (`max_wheel_accel_radps2`; a wheel spinning up under
 //!   traction, which also leaves the median, takes several ticks);
 //! - a sustained offset from the other wheel of the same axle: their ratio, smoothed over
-//!   about 2 s, more than `max_offset_fraction` from 1 for `offset_hold_s` of straight,
-//!   steady driving (no braking or slip control, little lateral and longitudinal
+//!   about 2 s (afresh after every stretch below `min_speed_mps`), more than
+//!   `max_offset_fraction` from 1 for `offset_hold_s` of straight, steady driving without a
+//!   break, and then flagged for as long as it lasts (no braking or slip control, little lateral and longitudinal
 //!   acceleration), which a biased sensor shows at once (traction slip on a slippery road
 //!   moves both wheels of the driven axle, and a hopping wheel on a rough road averages
 //!   out);
@@ -133,7 +134,7 @@ impl SignalHealth {
             previous: PerWheel::splat(f64::NAN),
             held: PerWheel::splat(0),
             fault: false,
-            offset: PerWheel::splat(0.0),
+            offset: PerWheel::splat(f64::NAN),
         }
     }
 
@@ -186,7 +187,7 @@ impl SignalHealth {
         let continuous = dt > 0.0 && dt <= 0.5;
         if !continuous {
             self.held = PerWheel::splat(0);
-            self.offset = PerWheel::splat(0.0);
+            self.offset = PerWheel::splat(f64::NAN);
         }
         if t.is_finite() && (self.last_time_s.is_nan() || t >= self.last_time_s) {
             self.last_time_s = t;
@@ -248,6 +249,11 @@ impl SignalHealth {
                 }
             }
             if !comparable {
+                // Below the speed the wheels are compared at (a hairpin, say) the ratio is
+                // not followed: it starts afresh when they are compared again, so the
+                // inner and outer wheels of the curve are not held against a straight.
+                self.offset[w] = f64::NAN;
+                self.offset_since_s[w] = f64::NAN;
                 continue;
             }
             let deviation = (v / median - 1.0).abs();
@@ -264,13 +270,27 @@ impl SignalHealth {
             if let Some(other) = speeds[partner].finite()
                 && continuous
             {
-                let a = (dt / 2.0).min(1.0);
-                self.offset[w] += a * ((v / other - 1.0) - self.offset[w]);
+                let ratio = v / other - 1.0;
+                if self.offset[w].is_finite() {
+                    let a = (dt / 2.0).min(1.0);
+                    self.offset[w] += a * (ratio - self.offset[w]);
+                } else {
+                    self.offset[w] = ratio;
+                }
+            }
+            let beyond = self.offset[w].abs() > p.max_offset_fraction;
+            if beyond && self.flagged(w) {
+                // A wheel flagged for its offset stays flagged while the offset lasts.
+                flag[w] = true;
             }
             if !steady {
+                // The offset must hold through steady driving without a break (on a
+                // winding road the inner and outer wheels differ by more than 3 %, and the
+                // smoothed ratio carries a curve into the straight after it).
+                self.offset_since_s[w] = f64::NAN;
                 continue;
             }
-            if self.offset[w].abs() > p.max_offset_fraction {
+            if beyond {
                 if self.offset_since_s[w].is_nan() {
                     self.offset_since_s[w] = now;
                 }
