@@ -13,11 +13,11 @@
 //!   traction, which also leaves the median, takes several ticks);
 //! - a sustained offset from the other wheel of the same axle: their ratio, smoothed over
 //!   about 2 s (afresh after every stretch below `min_speed_mps`), more than
-//!   `max_offset_fraction` from 1 for `offset_hold_s` of straight, steady driving without a
-//!   break, and then flagged for as long as it lasts (no braking or slip control, little lateral and longitudinal
-//!   acceleration), which a biased sensor shows at once (traction slip on a slippery road
-//!   moves both wheels of the driven axle, and a hopping wheel on a rough road averages
-//!   out);
+//!   `max_offset_fraction` from 1 for `offset_hold_s` of straight, steady driving (no
+//!   braking or slip control, little lateral and longitudinal acceleration) without a break,
+//!   and then flagged for as long as it lasts; a biased sensor shows it at once (traction
+//!   slip on a slippery road moves both wheels of the driven axle, and a hopping wheel on a
+//!   rough road averages out);
 //! - a stuck value: the same bits for as long as the other wheels changed theirs on
 //!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
 //! - a wheel speed the bus flags invalid (or whose message timed out).
@@ -261,13 +261,7 @@ impl SignalHealth {
             if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * dt {
                 flag[w] = true;
             }
-            let partner = match w {
-                Wheel::FL => Wheel::FR,
-                Wheel::FR => Wheel::FL,
-                Wheel::RL => Wheel::RR,
-                Wheel::RR => Wheel::RL,
-            };
-            if let Some(other) = speeds[partner].finite()
+            if let Some(other) = speeds[w.mirror_left_right()].finite()
                 && continuous
             {
                 let ratio = v / other - 1.0;

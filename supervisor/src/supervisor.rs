@@ -529,8 +529,9 @@ impl Supervisor {
                 .fold(WheelSet::EMPTY, WheelSet::with);
             suspect = suspect.union(*s);
         }
+        let needs_two = if confounded { WheelSet::ALL } else { suspect };
         let mut deflated = self.wheels_at(Hypothesis::Deflation);
-        if confounded || !suspect.is_empty() {
+        if !needs_two.is_empty() {
             // Then a deflated tyre needs two detectors that each see it on their own (added
             // mass moves the radii, not the torsional resonance).
             let level = if self.load_confounded {
@@ -541,7 +542,7 @@ impl Supervisor {
             deflated = deflated
                 .iter()
                 .filter(|&w| {
-                    (!confounded && !suspect.contains(w))
+                    !needs_two.contains(w)
                         || self
                             .accumulated
                             .iter()
