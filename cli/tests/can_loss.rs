@@ -74,31 +74,33 @@ fn run(message: &str) -> (bool, bool, Option<f64>, Option<f64>) {
     (alarm, before, lit_after, off_after)
 }
 
-/// A message, and whether the malfunction indication must light while it is lost.
-const CASES: [(&str, bool); 5] = [
-    ("WHEEL_SPEEDS", true),
-    ("DYNAMICS", true),
-    ("SPEED_STATUS", false),
-    ("STEER_ANGLE", false),
-    ("GPS_SPEED", false),
+/// The messages: the loss of each must light the malfunction indication within 10 min of
+/// driving (the tick message's wheel speeds and the dynamics through the detectors, the
+/// others as signals this car gives that are lost).
+const CASES: [&str; 5] = [
+    "WHEEL_SPEEDS",
+    "DYNAMICS",
+    "SPEED_STATUS",
+    "STEER_ANGLE",
+    "GPS_SPEED",
 ];
 
 #[test]
 #[ignore]
 fn a_lost_message_is_indicated_without_a_false_alarm_and_recovers() {
-    let out = par_map(&CASES, |(m, _)| run(m));
+    let out = par_map(&CASES, |m| run(m));
     println!(
         "message lost 20 min | deflation alarm | malfunction before | lit after (driving s) | off for good after the end (driving s)"
     );
     let mut failures = Vec::new();
-    for ((alarm, before, lit, off), (m, expect)) in out.iter().zip(CASES) {
+    for ((alarm, before, lit, off), m) in out.iter().zip(CASES) {
         println!(
             "{m:14} | {alarm:5} | {before:5} | {:>8} | {:>8}",
             lit.map_or("never".into(), |x| format!("{x:.0}")),
             off.map_or("never".into(), |x| format!("{x:.0}")),
         );
         let lit_in_time = lit.is_some_and(|x| x <= 600.0);
-        if *alarm || *before || lit_in_time != expect || off.is_none() {
+        if *alarm || *before || !lit_in_time || off.is_none() {
             failures.push(m);
         }
     }

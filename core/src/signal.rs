@@ -231,6 +231,33 @@ impl SignalSet {
             .find(|&s| required.contains(s) && !self.contains(s))
     }
 
+    /// Every signal.
+    pub const ALL: SignalSet = SignalSet((1 << SignalId::ALL.len()) - 1);
+
+    /// The bit mask: bit `i` for the signal with discriminant `i`.
+    pub const fn bits(self) -> u32 {
+        self.0
+    }
+
+    /// The set with the bit mask `bits`, or `None` if a bit names no signal.
+    pub const fn from_bits(bits: u32) -> Option<Self> {
+        if bits & !SignalSet::ALL.0 == 0 {
+            Some(SignalSet(bits))
+        } else {
+            None
+        }
+    }
+
+    /// The signals in both sets.
+    pub const fn intersection(self, other: SignalSet) -> Self {
+        SignalSet(self.0 & other.0)
+    }
+
+    /// The signals in either set.
+    pub const fn union(self, other: SignalSet) -> Self {
+        SignalSet(self.0 | other.0)
+    }
+
     /// Whether the set is empty.
     pub const fn is_empty(self) -> bool {
         self.0 == 0
@@ -254,6 +281,11 @@ mod tests {
         assert_eq!(have.first_missing(req), Some(SignalId::GpsSpeed));
         assert!(have.with(SignalId::GpsSpeed).contains_all(req));
         assert_eq!(req.iter().count(), 2);
+        assert_eq!(SignalSet::ALL.iter().count(), SignalId::ALL.len());
+        assert_eq!(SignalSet::from_bits(req.bits()), Some(req));
+        assert_eq!(SignalSet::from_bits(1 << SignalId::ALL.len()), None);
+        assert_eq!(req.intersection(have), have);
+        assert_eq!(have.union(req), req);
         assert_eq!(
             SignalId::ALL.len(),
             SignalId::HighRateRoadInput as usize + 1

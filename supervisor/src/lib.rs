@@ -18,8 +18,9 @@
 //!    deflation of all four tyres is held for `diffusion_confirm_s` so that load evidence can
 //!    call it a load change; the malfunction indication lights after
 //!    `malfunction_after_s` of driving with no healthy detector, after
-//!    `sensor_fault_after_s` with a failing sensor or bus clock, and at once when the stored
-//!    state was lost ([`Supervisor::restore_or_relearn`]; snapshots survive power loss in
+//!    `sensor_fault_after_s` with a failing sensor or bus clock, after
+//!    `signal_lost_after_s` without a signal this car gives ([presence]), and at once when
+//!    the stored state was lost ([`Supervisor::restore_or_relearn`]; snapshots survive power loss in
 //!    [`SnapshotSlots`]).
 //!
 //! The supervisor knows detectors only through [`itpms_core::Detector`].
@@ -60,6 +61,7 @@ extern crate std;
 pub mod context;
 pub mod fusion;
 pub mod health;
+pub mod presence;
 pub mod snapshot;
 mod supervisor;
 
@@ -69,6 +71,7 @@ pub use fusion::{
     PerWheelHypothesis, WeightedSum, WeightedSumParams,
 };
 pub use health::{HealthParams, SignalHealth};
+pub use presence::SignalPresence;
 #[cfg(feature = "std")]
 pub use snapshot::FileSlots;
 #[cfg(feature = "std")]

@@ -14,8 +14,10 @@ use itpms_core::Error;
 pub const MAGIC: &[u8; 8] = b"ITPMSSUP";
 /// The format version written. Version 2 added the relearning state after lost state (a
 /// version-1 snapshot is read as one taken in normal running); version 3 the deflation
-/// evidence suspected of being a load change (none in older snapshots).
-pub const FORMAT_VERSION: u16 = 3;
+/// evidence suspected of being a load change (none in older snapshots); version 4 the
+/// signals this car gives and how long each has been missing (seen afresh after an older
+/// snapshot).
+pub const FORMAT_VERSION: u16 = 4;
 /// The oldest format version still read.
 pub const OLDEST_FORMAT_VERSION: u16 = 1;
 

@@ -7,13 +7,15 @@ use alloc::vec::Vec;
 
 use itpms_core::{
     ByHypothesis, Contribution, DECISION_LEVEL, Detector, Diagnosis, Error, Evidence, FaultKind,
-    Finding, Hypothesis, PerWheel, Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet,
+    Finding, Hypothesis, PerWheel, SignalSet, Unavailable, VehicleContext, VehicleSample, Wheel,
+    WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
 use crate::context::{ContextEstimator, ContextParams};
 use crate::fusion::{FusionConfig, FusionRule, PerWheelHypothesis};
 use crate::health::{HEALTH_STATE_LEN, HealthParams, SignalHealth};
+use crate::presence::{PRESENCE_STATE_LEN, SignalPresence};
 use crate::snapshot::{SnapshotReader, SnapshotWriter};
 
 /// Parameters of the decision stage.
@@ -49,6 +51,20 @@ pub struct DecisionParams {
     /// bus clock after which the malfunction indication lights, s: a fault seen as such
     /// needs no waiting for the detectors to give up.
     pub sensor_fault_after_s: f64,
+    /// Driving time without a valid value of a signal this car has given after which the
+    /// signal is lost and the malfunction indication lights, s (see [`crate::presence`]):
+    /// the system works on without it, but with less than it was built for. R141 asks for
+    /// the indication within 10 min; GPS outages in tunnels longer than this light it too.
+    pub signal_lost_after_s: f64,
+    /// The bus timeline may be this far from the supervisor's own (the ticks counted at the
+    /// usual tick period) while driving, s: a clock that jumped ahead or fell behind by
+    /// more is failing, lit after `sensor_fault_after_s`, until the jump has been undone.
+    /// A gap in the data while driving cannot be told from a jump ahead, and is taken as
+    /// one: ticks do not stop for half a minute on a working bus.
+    pub clock_jump_limit_s: f64,
+    /// Driving time after which a jump that has not been undone is taken as the timeline
+    /// from then on (a gap), s.
+    pub clock_jump_forget_s: f64,
 }
 
 impl Default for DecisionParams {
@@ -60,6 +76,9 @@ impl Default for DecisionParams {
             load_confirm_s: 3600.0,
             agreement: 0.5,
             sensor_fault_after_s: 60.0,
+            signal_lost_after_s: 300.0,
+            clock_jump_limit_s: 30.0,
+            clock_jump_forget_s: 3600.0,
         }
     }
 }
@@ -88,6 +107,9 @@ impl DecisionParams {
             0.0,
             1e5,
         )?;
+        Error::check_positive("decision.signal_lost_after_s", self.signal_lost_after_s)?;
+        Error::check_positive("decision.clock_jump_limit_s", self.clock_jump_limit_s)?;
+        Error::check_positive("decision.clock_jump_forget_s", self.clock_jump_forget_s)?;
         Ok(())
     }
 }
@@ -105,6 +127,9 @@ pub struct SupervisorParams {
     /// The signal-health monitor in front of the detectors.
     pub health: HealthParams,
 }
+
+/// The weight of a new tick in the mean tick period.
+const TICK_GAIN: f64 = 1e-4;
 
 /// Whether an unavailable reason is a matter of conditions (benign) rather than of the system
 /// (a missing, invalid or stale signal, or timestamps that do not increase).
@@ -163,11 +188,22 @@ pub struct Supervisor {
     /// The usual time between ticks, s: what the malfunction timer counts for a tick whose
     /// timestamp does not increase (so that a stuck or backward clock is indicated too).
     tick_s: f64,
+    /// Ticks in `tick_s` (up to 1 / `TICK_GAIN` they all weigh alike).
+    tick_count: u32,
     /// Share of recent ticks, while driving, whose timestamp did not follow the one before
     /// by a tick (0 to 1, an exponential average over about 50 ticks).
     clock_anomaly: f64,
+    /// How far the bus timeline has moved from the supervisor's own, s: forward gaps while
+    /// driving add, ticks whose timestamps do not increase take a tick each.
+    clock_lag_s: f64,
+    /// Driving time with the lag beyond `clock_jump_limit_s`, s.
+    clock_lag_held_s: f64,
+    /// Whether the car was driving at the previous tick.
+    was_driving: bool,
     /// Driving time with a sensor or clock fault seen, s.
     sensor_fault_s: f64,
+    /// The signals this car gives, and how long each has been missing.
+    presence: SignalPresence,
     last_time_s: f64,
     diagnosis: Diagnosis,
 }
@@ -240,8 +276,13 @@ impl Supervisor {
             relearned_s: 0.0,
             health: SignalHealth::new(params.health),
             tick_s: 0.01,
+            tick_count: 0,
             clock_anomaly: 0.0,
+            clock_lag_s: 0.0,
+            clock_lag_held_s: 0.0,
+            was_driving: false,
             sensor_fault_s: 0.0,
+            presence: SignalPresence::new(),
             last_time_s: f64::NAN,
             diagnosis,
         })
@@ -323,6 +364,18 @@ impl Supervisor {
         self.diagnosis.malfunction = true;
     }
 
+    /// The signals this car has given that have been missing for
+    /// [`signal_lost_after_s`](DecisionParams::signal_lost_after_s) of driving: why the
+    /// malfunction indication is lit, if they are not empty (see [`crate::presence`]).
+    pub fn lost_signals(&self) -> SignalSet {
+        self.presence.lost(self.params.decision.signal_lost_after_s)
+    }
+
+    /// The signals this car has given since the supervisor was built (kept in snapshots).
+    pub fn seen_signals(&self) -> SignalSet {
+        self.presence.seen()
+    }
+
     /// Whether the supervisor is relearning after lost state (see [`relearn`](Self::relearn)).
     pub fn is_relearning(&self) -> bool {
         self.relearning
@@ -345,17 +398,26 @@ impl Supervisor {
         let sample = filtered.as_ref().unwrap_or(sample);
         let increasing = sample.time_s.is_finite()
             && (self.last_time_s.is_nan() || sample.time_s > self.last_time_s);
+        let raw_dt = sample.time_s - self.last_time_s;
         let ctx = *self.context.update(sample);
         let dt = crate::context::step_s(sample.time_s, &mut self.last_time_s);
         // The malfunction timer goes on counting ticks whose timestamps do not increase.
         let clock_dt = if increasing { dt } else { self.tick_s };
         if dt > 0.0 {
-            self.tick_s += 0.01 * (dt - self.tick_s);
+            // The mean of the ticks so far, then of about the last 10 000: the bus jitters
+            // by a few milliseconds, and the clock's lag counts in these ticks.
+            self.tick_count = self.tick_count.saturating_add(1);
+            let gain = (1.0 / f64::from(self.tick_count)).max(TICK_GAIN);
+            self.tick_s += gain * (dt - self.tick_s);
         }
         if ctx.speed_mps > 1.0 {
             let anomalous = if increasing && dt > 0.0 { 0.0 } else { 1.0 };
             self.clock_anomaly += 0.02 * (anomalous - self.clock_anomaly);
         }
+        let driving = ctx.speed_mps > 1.0;
+        let driving_dt = if driving { clock_dt } else { 0.0 };
+        self.presence.update(ctx.available, driving_dt);
+        self.track_clock_lag(driving, increasing, raw_dt, driving_dt);
         let mut healthy = false;
         let mut available = false;
         for (i, d) in self.detectors.iter_mut().enumerate() {
@@ -415,6 +477,37 @@ impl Supervisor {
         self.fusion.update(&self.weights, &self.evidence, dt);
         self.decide(&ctx, healthy, available, clock_dt);
         &self.diagnosis
+    }
+
+    /// The bus timeline against the supervisor's own: a tick whose timestamp does not
+    /// increase takes a tick; a jump ahead while driving adds its size (a gap at a
+    /// standstill is an ignition off), and at any time makes up what the bus clock had
+    /// fallen behind. A jump undone brings it back to about 0.
+    fn track_clock_lag(&mut self, driving: bool, increasing: bool, raw_dt: f64, driving_dt: f64) {
+        let p = self.params.decision;
+        if !increasing {
+            self.clock_lag_s -= self.tick_s;
+        } else if raw_dt.is_finite() && raw_dt > 0.5 {
+            let jump = raw_dt - self.tick_s;
+            if driving && self.was_driving {
+                self.clock_lag_s += jump;
+            } else if self.clock_lag_s < 0.0 {
+                self.clock_lag_s = (self.clock_lag_s + jump).min(0.0);
+            }
+        }
+        self.was_driving = driving;
+        if !self.clock_lag_s.is_finite() {
+            self.clock_lag_s = 0.0;
+        }
+        if self.clock_lag_s.abs() > p.clock_jump_limit_s {
+            self.clock_lag_held_s += driving_dt;
+            if self.clock_lag_held_s >= p.clock_jump_forget_s {
+                self.clock_lag_s = 0.0;
+                self.clock_lag_held_s = 0.0;
+            }
+        } else {
+            self.clock_lag_held_s = 0.0;
+        }
     }
 
     fn wheels_at(&self, hypothesis: Hypothesis) -> WheelSet {
@@ -485,13 +578,20 @@ impl Supervisor {
             self.latched.malfunction = false;
         }
         // A failing sensor or clock, seen as such.
-        let sensor_fault = self.health.fault_active() || self.clock_anomaly > 0.5;
+        let sensor_fault = self.health.fault_active()
+            || self.clock_anomaly > 0.5
+            || self.clock_lag_s.abs() > p.clock_jump_limit_s;
         if sensor_fault && ctx.speed_mps > 1.0 {
             self.sensor_fault_s += clock_dt;
         } else if !sensor_fault {
             self.sensor_fault_s = 0.0;
         }
         if self.sensor_fault_s >= p.sensor_fault_after_s {
+            self.latched.malfunction = true;
+            self.healthy_s = 0.0;
+        }
+        // A signal this car gives, lost.
+        if !self.presence.lost(p.signal_lost_after_s).is_empty() {
             self.latched.malfunction = true;
             self.healthy_s = 0.0;
         }
@@ -714,6 +814,16 @@ impl Supervisor {
         for s in &self.load_suspect {
             w.u64(u64::from(s.bits()));
         }
+        // Format 4.
+        let (seen, missing) = self.presence.state();
+        w.u64(u64::from(seen.bits())).u64(missing.len() as u64);
+        for x in missing {
+            w.f64(x);
+        }
+        w.u64(u64::from(self.tick_count))
+            .f64(self.clock_lag_s)
+            .f64(self.clock_lag_held_s)
+            .bool(self.was_driving);
         w.finish()
     }
 
@@ -825,6 +935,30 @@ impl Supervisor {
                     .ok_or_else(|| snapshot_error("supervisor", "a wheel set is out of range"))?;
             }
         }
+        // Formats 1 to 3 had no signal presence (the signals are seen afresh) and no clock
+        // lag (none).
+        let mut presence = SignalPresence::new();
+        let mut clock = (0, 0.0, 0.0, false);
+        if r.version() >= 4 {
+            let seen = u32::try_from(r.u64()?)
+                .ok()
+                .and_then(SignalSet::from_bits)
+                .ok_or_else(|| snapshot_error("supervisor", "a signal set is out of range"))?;
+            let n = r.u64()?;
+            if n != PRESENCE_STATE_LEN as u64 {
+                return Err(snapshot_error(
+                    "supervisor",
+                    "the number of signals watched differs",
+                ));
+            }
+            let mut missing = [0.0; PRESENCE_STATE_LEN];
+            for x in &mut missing {
+                *x = r.f64()?;
+            }
+            presence.set_state(seen, missing);
+            let count = u32::try_from(r.u64()?).unwrap_or(u32::MAX);
+            clock = (count, r.f64()?, r.f64()?, r.bool()?);
+        }
         r.finish()?;
         // Detector states are checked by the detectors themselves; a failure leaves the
         // already restored ones restored, so restore into a scratch copy first is not
@@ -878,6 +1012,14 @@ impl Supervisor {
         self.healthy_s = if healthy.is_finite() { healthy } else { 0.0 };
         self.relearning = relearning;
         self.health = health;
+        self.presence = presence;
+        let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
+        (
+            self.tick_count,
+            self.clock_lag_s,
+            self.clock_lag_held_s,
+            self.was_driving,
+        ) = (clock.0, finite(clock.1), finite(clock.2).max(0.0), clock.3);
         self.clock_anomaly = if anomaly.is_finite() {
             anomaly.clamp(0.0, 1.0)
         } else {

@@ -526,3 +526,163 @@ fn a_lasting_sensor_failure_lights_the_malfunction_indication() {
     let (_, on) = feed(&mut s, Signal::Valid(60.0), 60.0);
     assert!(!on, "off a minute after the signal returned");
 }
+
+/// One tick of steady driving at 20 m/s with every wheel speed valid, and the GPS speed if
+/// `gps`.
+fn driving(t: f64, gps: bool) -> VehicleSample<'static> {
+    VehicleSample {
+        vehicle_speed_mps: Signal::Valid(20.0),
+        gps_speed_mps: if gps {
+            Signal::Valid(20.0)
+        } else {
+            Signal::Invalid
+        },
+        ..sample(t, [Signal::Valid(60.0); 4])
+    }
+}
+
+/// Feeds ticks `step_s` apart from `*t` for `seconds`; returns when the malfunction
+/// indication first lit (time), and whether it is lit at the end.
+fn drive(
+    s: &mut Supervisor,
+    t: &mut f64,
+    seconds: f64,
+    step_s: f64,
+    mut sample: impl FnMut(f64) -> VehicleSample<'static>,
+) -> (Option<f64>, bool) {
+    let mut lit_at = None;
+    let end = *t + seconds;
+    while *t < end - 1e-9 {
+        *t += step_s;
+        if s.update(&sample(*t)).malfunction && lit_at.is_none() {
+            lit_at = Some(*t);
+        }
+    }
+    (lit_at, s.diagnosis().malfunction)
+}
+
+/// A signal this car has given (here the GPS speed) that stays missing while driving lights
+/// the malfunction indication after `signal_lost_after_s`, named by `lost_signals`, and it
+/// goes off a minute after the signal is back; the seen signals are kept in the snapshot,
+/// so a signal missing from the start of the next drive is seen too. A car that never gave
+/// the signal is not faulty, and a parked car's missing signal does not count.
+#[test]
+fn a_signal_the_car_gives_that_stays_missing_lights_the_malfunction_indication() {
+    let after = itpms_supervisor::DecisionParams::default().signal_lost_after_s;
+    let gps = SignalSet::of(&[SignalId::GpsSpeed]);
+    let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    let mut t = 0.0;
+    let (lit, _) = drive(&mut s, &mut t, 900.0, 0.1, |t| driving(t, false));
+    assert_eq!(lit, None, "a car without GPS");
+    assert!(!s.seen_signals().contains(SignalId::GpsSpeed));
+
+    let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    let mut t = 0.0;
+    let (lit, _) = drive(&mut s, &mut t, 60.0, 0.1, |t| driving(t, true));
+    assert_eq!(lit, None);
+    // Parked with the signal gone: nothing counts.
+    let (lit, _) = drive(&mut s, &mut t, 900.0, 0.1, |t| VehicleSample {
+        vehicle_speed_mps: Signal::Valid(0.0),
+        ..sample(t, [Signal::Valid(0.0); 4])
+    });
+    assert_eq!(lit, None, "parked");
+    let start = t;
+    let (lit, on) = drive(&mut s, &mut t, after + 60.0, 0.1, |t| driving(t, false));
+    let lit = lit.expect("lit while the GPS is missing");
+    assert!(
+        (lit - start - after).abs() < 1.0,
+        "lit {} s in",
+        lit - start
+    );
+    assert!(on);
+    assert_eq!(s.lost_signals(), gps);
+    let d = s.diagnosis();
+    assert_eq!(
+        d.finding.map(|f| f.kind),
+        Some(itpms_core::FaultKind::Malfunction)
+    );
+    // Back: off a minute later.
+    let (_, on) = drive(&mut s, &mut t, 30.0, 0.1, |t| driving(t, true));
+    assert!(on && s.lost_signals().is_empty());
+    let (_, on) = drive(&mut s, &mut t, 40.0, 0.1, |t| driving(t, true));
+    assert!(!on, "off a minute after the signal is back");
+
+    // Parked, ignition off; next ignition cycle with the GPS gone from the start.
+    drive(&mut s, &mut t, 10.0, 0.1, |t| VehicleSample {
+        vehicle_speed_mps: Signal::Valid(0.0),
+        ..sample(t, [Signal::Valid(0.0); 4])
+    });
+    let bytes = s.snapshot();
+    let mut next = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    next.restore(&bytes).unwrap();
+    assert!(next.seen_signals().contains(SignalId::GpsSpeed));
+    let start = t + 3600.0;
+    let mut t = start;
+    let (lit, on) = drive(&mut next, &mut t, after + 10.0, 0.1, |t| driving(t, false));
+    let lit = lit.expect("a signal missing from the start of a drive");
+    assert!(
+        (lit - start - after).abs() < 1.0,
+        "lit {} s in",
+        lit - start
+    );
+    assert!(on && next.lost_signals() == gps);
+}
+
+/// A bus clock that jumps ahead, or falls behind, while driving lights the malfunction
+/// indication after `sensor_fault_after_s` and keeps it lit until the jump is undone; a
+/// gap while parked (an ignition off) is none, and a jump never undone is taken as a gap
+/// after `clock_jump_forget_s`.
+#[test]
+fn a_bus_clock_that_jumps_lights_the_malfunction_indication_until_undone() {
+    let p = itpms_supervisor::DecisionParams::default();
+    let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    let mut t = 0.0;
+    let (lit, _) = drive(&mut s, &mut t, 120.0, 0.1, |t| driving(t, true));
+    assert_eq!(lit, None);
+    // Parked, ignition off for an hour: no fault.
+    let (lit, _) = drive(&mut s, &mut t, 10.0, 0.1, |t| VehicleSample {
+        vehicle_speed_mps: Signal::Valid(0.0),
+        ..sample(t, [Signal::Valid(0.0); 4])
+    });
+    assert_eq!(lit, None);
+    t += 3600.0;
+    let (lit, _) = drive(&mut s, &mut t, 120.0, 0.1, |t| driving(t, true));
+    assert_eq!(lit, None, "a gap while parked");
+    // 10 min ahead while driving, then consistent.
+    let true_time = t;
+    let mut bus = t + 600.0;
+    let (lit, on) = drive(&mut s, &mut bus, 600.0, 0.1, |t| driving(t, true));
+    let lit = lit.expect("lit after the jump ahead") - (true_time + 600.0);
+    assert!(
+        (lit - p.sensor_fault_after_s).abs() < 1.0,
+        "lit {lit} s after the jump"
+    );
+    assert!(on, "lit while the clock is ahead");
+    // Back to the true timeline (600 s of driving later): lit until it has caught up (the
+    // timestamps do not increase meanwhile), off a minute after.
+    let mut t = true_time + 600.0;
+    let (_, on) = drive(&mut s, &mut t, 590.0, 0.1, |t| driving(t, true));
+    assert!(on, "lit while catching up");
+    let (_, on) = drive(&mut s, &mut t, 20.0, 0.1, |t| driving(t, true));
+    assert!(
+        on,
+        "the clock caught up 10 s ago: on until a minute of health"
+    );
+    let (_, on) = drive(&mut s, &mut t, 55.0, 0.1, |t| driving(t, true));
+    assert!(!on, "off a minute after the clock caught up");
+    // 1 min behind while driving: lit while it lasts.
+    let mut bus = t - 60.0;
+    let (lit, on) = drive(&mut s, &mut bus, 600.0, 0.1, |t| driving(t, true));
+    assert!(lit.is_some() && on, "lit while the clock is behind");
+    // A gap while driving that is never undone: taken as a gap in the end.
+    let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    let mut t = 0.0;
+    drive(&mut s, &mut t, 60.0, 0.1, |t| driving(t, true));
+    t += 120.0;
+    let (lit, on) = drive(&mut s, &mut t, p.clock_jump_forget_s - 10.0, 0.1, |t| {
+        driving(t, true)
+    });
+    assert!(lit.is_some() && on, "lit after a 2 min gap while driving");
+    let (_, on) = drive(&mut s, &mut t, 80.0, 0.1, |t| driving(t, true));
+    assert!(!on, "forgotten after clock_jump_forget_s");
+}

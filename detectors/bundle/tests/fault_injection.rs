@@ -76,33 +76,31 @@ fn run(spec: &str) -> Outcome {
     }
 }
 
-/// A fault, and whether the malfunction indication must light while it lasts.
-const CASES: [(&str, bool); 10] = [
-    ("sensor:wheel_speed_fl:dropout", true),
-    ("sensor:wheel_speed_rr:stuck", true),
-    ("sensor:wheel_speed_fr:spikes", true),
-    ("sensor:wheel_speed_rl:nan", true),
-    ("sensor:wheel_speed_fl:inf", true),
-    ("sensor:wheel_speed_rr:bias", true),
-    // The default detectors do not need GPS (the wheel spectrum sees all four tyres): an
-    // outage takes nothing away, so nothing is indicated.
-    ("sensor:gps:dropout", false),
-    ("clock:repeat", true),
-    // 10 min ahead: one jump, then a consistent timeline the detectors work on; the jump
-    // back at the end is the fault they cannot work through (until the clock catches up).
-    ("clock:jump", false),
-    ("clock:backwards", true),
+/// The faults: each must light the malfunction indication within 10 min of driving while
+/// it lasts. The GPS outage is a signal this car gives, lost; the clock 10 min ahead is a
+/// jump the supervisor's own timeline sees until it is undone at the end.
+const CASES: [&str; 10] = [
+    "sensor:wheel_speed_fl:dropout",
+    "sensor:wheel_speed_rr:stuck",
+    "sensor:wheel_speed_fr:spikes",
+    "sensor:wheel_speed_rl:nan",
+    "sensor:wheel_speed_fl:inf",
+    "sensor:wheel_speed_rr:bias",
+    "sensor:gps:dropout",
+    "clock:repeat",
+    "clock:jump",
+    "clock:backwards",
 ];
 
 #[test]
 #[ignore]
 fn every_injected_fault_is_indicated_without_a_false_alarm_and_recovers() {
-    let out = par_map(&CASES, |(spec, _)| run(spec));
+    let out = par_map(&CASES, |spec| run(spec));
     println!(
         "fault, 20 min from 40 min into the R141 drive | deflation alarm | malfunction before | lit after (driving s) | off for good after the end (driving s)"
     );
     let mut failures = Vec::new();
-    for (o, (_, expect_lit)) in out.iter().zip(CASES) {
+    for o in &out {
         println!(
             "{:32} | {:5} | {:5} | {:>8} | {:>8}",
             o.spec,
@@ -113,7 +111,7 @@ fn every_injected_fault_is_indicated_without_a_false_alarm_and_recovers() {
                 .map_or("never".into(), |x| format!("{x:.0}")),
         );
         let lit_in_time = o.lit_after_s.is_some_and(|x| x <= 600.0);
-        if o.tell_tale || o.lit_before || lit_in_time != expect_lit || o.off_after_end_s.is_none() {
+        if o.tell_tale || o.lit_before || !lit_in_time || o.off_after_end_s.is_none() {
             failures.push(o.spec.clone());
         }
     }

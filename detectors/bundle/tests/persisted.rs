@@ -248,10 +248,12 @@ fn resealed(mut bytes: Vec<u8>) -> Vec<u8> {
 #[test]
 fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
     // Format 1 (before the relearning state) is read as taken in normal running, format 2
-    // (before the suspect load evidence) as holding none.
+    // (before the suspect load evidence) as holding none, format 3 (before the signal
+    // presence) as having seen no signal yet.
     for (file, version) in [
         ("detectors/bundle/tests/data/snapshot_format_1.bin", 1u16),
         ("detectors/bundle/tests/data/snapshot_format_2.bin", 2),
+        ("detectors/bundle/tests/data/snapshot_format_3.bin", 3),
     ] {
         let old = std::fs::read(repo(file)).unwrap();
         assert_eq!(u16::from_le_bytes([old[8], old[9]]), version);
@@ -270,7 +272,7 @@ fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
         assert_eq!(t.snapshot(), now);
     }
     let v1 = std::fs::read(repo("detectors/bundle/tests/data/snapshot_format_1.bin")).unwrap();
-    for version in [0u16, 4, 999] {
+    for version in [0u16, 5, 999] {
         let mut b = v1.clone();
         b[8..10].copy_from_slice(&version.to_le_bytes());
         let e = default_supervisor()
@@ -279,7 +281,7 @@ fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
             .to_string();
         assert!(
             e.contains(&format!("format version {version} is not supported"))
-                && e.contains("reads versions 1 to 3"),
+                && e.contains("reads versions 1 to 4"),
             "{e}"
         );
     }
