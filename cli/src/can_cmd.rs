@@ -169,12 +169,13 @@ fn is_csv(path: &Path, first_line: &str) -> bool {
         || first_line.starts_with("time_s,")
 }
 
-/// What changed in a diagnosis that is worth a line.
-fn signature(d: &Diagnosis) -> (bool, bool, Option<(String, u8)>) {
+/// What changed in a diagnosis (and the signals lost) that is worth a line.
+fn signature(d: &Diagnosis, lost: u32) -> (bool, bool, Option<(String, u8)>, u32) {
     (
         d.tell_tale,
         d.malfunction,
         d.finding.map(|f| (f.kind.to_string(), f.wheels.bits())),
+        lost,
     )
 }
 
@@ -224,15 +225,17 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     let io = write_error;
-    let mut last = (false, false, None);
+    let mut last = (false, false, None, 0);
     let (mut samples, mut lamp_at) = (0u64, None);
     while let Some(sample) = source
         .next()
         .map_err(|e| format!("{}: {e}", args.log.display()))?
     {
         samples += 1;
-        let d = supervisor.update(&sample);
-        let sig = signature(d);
+        supervisor.update(&sample);
+        let lost: Vec<&str> = supervisor.lost_signals().iter().map(|s| s.name()).collect();
+        let d = supervisor.diagnosis();
+        let sig = signature(d, supervisor.lost_signals().bits());
         if sig == last {
             continue;
         }
@@ -252,13 +255,13 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
             let line = json!({
                 "t": d.time_s, "lamp": d.tell_tale, "malfunction": d.malfunction,
                 "wheels": wheels_of(d), "kind": kind, "confidence": confidence,
-                "contributors": contributors,
+                "contributors": contributors, "lost_signals": lost,
             });
             writeln!(out, "{line}").map_err(io)?;
         } else {
             writeln!(
                 out,
-                "{:9.2} s  lamp {}  malfunction {}  {} {}{}{}",
+                "{:9.2} s  lamp {}  malfunction {}  {} {}{}{}{}",
                 d.time_s,
                 if d.tell_tale { "ON " } else { "off" },
                 if d.malfunction { "ON " } else { "off" },
@@ -269,6 +272,11 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
                     String::new()
                 } else {
                     format!(" by {}", contributors.join(", "))
+                },
+                if lost.is_empty() {
+                    String::new()
+                } else {
+                    format!(" (lost: {})", lost.join(", "))
                 },
             )
             .map_err(io)?;

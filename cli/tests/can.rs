@@ -223,3 +223,53 @@ fn a_puncture_drive_replayed_from_candump_lights_the_lamp() {
     );
     assert_eq!(c["wheels"], serde_json::json!(["fl"]));
 }
+
+/// A replayed drive whose GPS fails for 15 min: the malfunction indication lights 5 min
+/// into the outage and the replay names the signal lost; it goes off once the fix is back.
+#[test]
+fn a_replay_names_the_signal_lost() {
+    let drive = temp("gps-outage.csv");
+    let out = itpms(&[
+        "simulate",
+        "--cycle",
+        "motorway",
+        "--duration-s",
+        "1500",
+        "--seed",
+        "3",
+        "--fault",
+        "sensor:gps:dropout@300s/900s",
+        "--out",
+        s(&drive),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let out = itpms(&["replay", s(&drive), "--json"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let lit = lines
+        .iter()
+        .find(|l| l["malfunction"] == true)
+        .expect("the malfunction indication lit");
+    let t = lit["t"].as_f64().unwrap();
+    println!(
+        "GPS lost from 300 s: malfunction at {t:.1} s, {}",
+        lit["lost_signals"]
+    );
+    assert_eq!(lit["lost_signals"], serde_json::json!(["gps_speed"]));
+    assert!((590.0..700.0).contains(&t), "{t}");
+    let last = lines.iter().rev().find(|l| l.get("t").is_some()).unwrap();
+    assert_eq!(last["malfunction"], false, "off after the outage: {last}");
+    assert_eq!(last["lost_signals"], serde_json::json!([]));
+}

@@ -218,6 +218,15 @@ typedef struct ItpmsDiagnosis {
    * When the finding was first decided, s.
    */
   double since_s;
+  /**
+   * The signals this car gives that are lost (missing for `signal_lost_after_s` of
+   * driving; why the malfunction indication is lit, if not 0): bit i for the i-th of
+   * wheel_speed, steering_wheel_angle, yaw_rate, accel_lat, accel_long, vehicle_speed,
+   * brake, slip_control, gear, gps_speed, ambient_temperature, chassis_accel,
+   * suspension_deflection, road_input, high_rate_wheel_speed, tooth_times,
+   * high_rate_chassis_accel, door, high_rate_road_input.
+   */
+  uint32_t lost_signals;
 } ItpmsDiagnosis;
 
 #ifdef __cplusplus

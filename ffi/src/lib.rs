@@ -164,6 +164,13 @@ pub struct ItpmsDiagnosis {
     pub confidence: f64,
     /// When the finding was first decided, s.
     pub since_s: f64,
+    /// The signals this car gives that are lost (missing for `signal_lost_after_s` of
+    /// driving; why the malfunction indication is lit, if not 0): bit i for the i-th of
+    /// wheel_speed, steering_wheel_angle, yaw_rate, accel_lat, accel_long, vehicle_speed,
+    /// brake, slip_control, gear, gps_speed, ambient_temperature, chassis_accel,
+    /// suspension_deflection, road_input, high_rate_wheel_speed, tooth_times,
+    /// high_rate_chassis_accel, door, high_rate_road_input.
+    pub lost_signals: u32,
 }
 
 /// A supervisor behind the C ABI (opaque to C).
@@ -428,6 +435,7 @@ pub unsafe extern "C" fn itpms_supervisor_update(
         // SAFETY: the caller's guarantee on the block pointers.
         let v = unsafe { to_vehicle_sample(sample) };
         *out = diagnosis_of(s.supervisor.update(&v));
+        out.lost_signals = s.supervisor.lost_signals().bits();
         ItpmsStatus::Ok
     })
 }
