@@ -410,11 +410,11 @@ impl Supervisor {
             let gain = (1.0 / f64::from(self.tick_count)).max(TICK_GAIN);
             self.tick_s += gain * (dt - self.tick_s);
         }
-        if ctx.speed_mps > 1.0 {
+        let driving = ctx.speed_mps > 1.0;
+        if driving {
             let anomalous = if increasing && dt > 0.0 { 0.0 } else { 1.0 };
             self.clock_anomaly += 0.02 * (anomalous - self.clock_anomaly);
         }
-        let driving = ctx.speed_mps > 1.0;
         let driving_dt = if driving { clock_dt } else { 0.0 };
         self.presence.update(ctx.available, driving_dt);
         self.track_clock_lag(driving, increasing, raw_dt, driving_dt);
