@@ -253,6 +253,11 @@ impl SignalSet {
         SignalSet(self.0 & other.0)
     }
 
+    /// The signals in this set and not in `other`.
+    pub const fn difference(self, other: SignalSet) -> Self {
+        SignalSet(self.0 & !other.0)
+    }
+
     /// The signals in either set.
     pub const fn union(self, other: SignalSet) -> Self {
         SignalSet(self.0 | other.0)
@@ -286,6 +291,7 @@ mod tests {
         assert_eq!(SignalSet::from_bits(1 << SignalId::ALL.len()), None);
         assert_eq!(req.intersection(have), have);
         assert_eq!(have.union(req), req);
+        assert_eq!(req.difference(have), SignalSet::of(&[SignalId::GpsSpeed]));
         assert_eq!(
             SignalId::ALL.len(),
             SignalId::HighRateRoadInput as usize + 1

@@ -29,7 +29,18 @@ pub(crate) const PRESENCE_STATE_LEN: usize = SignalId::ALL.len();
 #[derive(Clone, Debug, PartialEq)]
 pub struct SignalPresence {
     seen: SignalSet,
+    /// The signals whose missing time is not 0.
+    counting: SignalSet,
     missing_s: [f64; PRESENCE_STATE_LEN],
+}
+
+/// Calls `f` with the index of every signal in `set`.
+fn for_each_bit(set: SignalSet, mut f: impl FnMut(usize)) {
+    let mut bits = set.bits();
+    while bits != 0 {
+        f(bits.trailing_zeros() as usize);
+        bits &= bits - 1;
+    }
 }
 
 impl Default for SignalPresence {
@@ -43,6 +54,7 @@ impl SignalPresence {
     pub const fn new() -> Self {
         SignalPresence {
             seen: SignalSet::EMPTY,
+            counting: SignalSet::EMPTY,
             missing_s: [0.0; PRESENCE_STATE_LEN],
         }
     }
@@ -56,13 +68,19 @@ impl SignalPresence {
         } else {
             0.0
         };
-        for (id, missing) in SignalId::ALL.iter().zip(&mut self.missing_s) {
-            if available.contains(*id) || !self.seen.contains(*id) {
-                *missing = 0.0;
-            } else {
-                *missing += dt;
+        // Most ticks miss nothing, or a signal sent now and then: only those are visited.
+        let missing = self.seen.difference(available);
+        for_each_bit(self.counting.difference(missing), |i| {
+            if let Some(m) = self.missing_s.get_mut(i) {
+                *m = 0.0;
             }
-        }
+        });
+        for_each_bit(missing, |i| {
+            if let Some(m) = self.missing_s.get_mut(i) {
+                *m += dt;
+            }
+        });
+        self.counting = missing;
     }
 
     /// The signals seen valid since the start.
@@ -94,6 +112,11 @@ impl SignalPresence {
     pub(crate) fn set_state(&mut self, seen: SignalSet, missing_s: [f64; PRESENCE_STATE_LEN]) {
         self.seen = seen;
         self.missing_s = missing_s.map(|m| if m.is_finite() && m > 0.0 { m } else { 0.0 });
+        self.counting = SignalId::ALL
+            .iter()
+            .zip(&self.missing_s)
+            .filter(|(_, m)| **m > 0.0)
+            .fold(SignalSet::EMPTY, |set, (id, _)| set.with(*id));
     }
 }
 
