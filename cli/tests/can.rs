@@ -16,6 +16,21 @@ fn data(name: &str) -> PathBuf {
         .join(name)
 }
 
+/// Runs `itpms` with `args`, which must succeed, and parses each line it prints as JSON.
+fn json_lines(args: &[&str]) -> Vec<serde_json::Value> {
+    let out = itpms(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
@@ -62,17 +77,7 @@ fn decode_gives_cantools_values() {
     drop((c, a));
     let dbc = data("tests/data/toyota_2017.dbc");
     for log in [&candump, &asc] {
-        let out = itpms(&["decode", s(log), "--dbc", s(&dbc), "--json"]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
-            .unwrap()
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let lines = json_lines(&["decode", s(log), "--dbc", s(&dbc), "--json"]);
         assert_eq!(lines.len(), toyota.len());
         for (got, want) in lines.iter().zip(&toyota) {
             assert_eq!(got["id"], 170);
@@ -247,17 +252,7 @@ fn a_replay_names_the_signal_lost() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let out = itpms(&["replay", s(&drive), "--json"]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let lines = json_lines(&["replay", s(&drive), "--json"]);
     let lit = lines
         .iter()
         .find(|l| l["malfunction"] == true)

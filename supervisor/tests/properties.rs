@@ -541,6 +541,14 @@ fn driving(t: f64, gps: bool) -> VehicleSample<'static> {
     }
 }
 
+/// One tick of a parked car (every wheel speed valid at 0, the GPS speed missing).
+fn parked(t: f64) -> VehicleSample<'static> {
+    VehicleSample {
+        vehicle_speed_mps: Signal::Valid(0.0),
+        ..sample(t, [Signal::Valid(0.0); 4])
+    }
+}
+
 /// Feeds ticks `step_s` apart from `*t` for `seconds`; returns when the malfunction
 /// indication first lit (time), and whether it is lit at the end.
 fn drive(
@@ -581,10 +589,7 @@ fn a_signal_the_car_gives_that_stays_missing_lights_the_malfunction_indication()
     let (lit, _) = drive(&mut s, &mut t, 60.0, 0.1, |t| driving(t, true));
     assert_eq!(lit, None);
     // Parked with the signal gone: nothing counts.
-    let (lit, _) = drive(&mut s, &mut t, 900.0, 0.1, |t| VehicleSample {
-        vehicle_speed_mps: Signal::Valid(0.0),
-        ..sample(t, [Signal::Valid(0.0); 4])
-    });
+    let (lit, _) = drive(&mut s, &mut t, 900.0, 0.1, parked);
     assert_eq!(lit, None, "parked");
     let start = t;
     let (lit, on) = drive(&mut s, &mut t, after + 60.0, 0.1, |t| driving(t, false));
@@ -608,10 +613,7 @@ fn a_signal_the_car_gives_that_stays_missing_lights_the_malfunction_indication()
     assert!(!on, "off a minute after the signal is back");
 
     // Parked, ignition off; next ignition cycle with the GPS gone from the start.
-    drive(&mut s, &mut t, 10.0, 0.1, |t| VehicleSample {
-        vehicle_speed_mps: Signal::Valid(0.0),
-        ..sample(t, [Signal::Valid(0.0); 4])
-    });
+    drive(&mut s, &mut t, 10.0, 0.1, parked);
     let bytes = s.snapshot();
     let mut next = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
     next.restore(&bytes).unwrap();
@@ -640,10 +642,7 @@ fn a_bus_clock_that_jumps_lights_the_malfunction_indication_until_undone() {
     let (lit, _) = drive(&mut s, &mut t, 120.0, 0.1, |t| driving(t, true));
     assert_eq!(lit, None);
     // Parked, ignition off for an hour: no fault.
-    let (lit, _) = drive(&mut s, &mut t, 10.0, 0.1, |t| VehicleSample {
-        vehicle_speed_mps: Signal::Valid(0.0),
-        ..sample(t, [Signal::Valid(0.0); 4])
-    });
+    let (lit, _) = drive(&mut s, &mut t, 10.0, 0.1, parked);
     assert_eq!(lit, None);
     t += 3600.0;
     let (lit, _) = drive(&mut s, &mut t, 120.0, 0.1, |t| driving(t, true));
