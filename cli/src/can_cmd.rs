@@ -233,13 +233,14 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
     {
         samples += 1;
         supervisor.update(&sample);
-        let lost: Vec<&str> = supervisor.lost_signals().iter().map(|s| s.name()).collect();
+        let lost_set = supervisor.lost_signals();
         let d = supervisor.diagnosis();
-        let sig = signature(d, supervisor.lost_signals().bits());
+        let sig = signature(d, lost_set.bits());
         if sig == last {
             continue;
         }
         last = sig;
+        let lost: Vec<&str> = lost_set.iter().map(|s| s.name()).collect();
         if d.tell_tale && lamp_at.is_none() {
             lamp_at = Some(d.time_s);
         }

@@ -248,11 +248,6 @@ impl SignalSet {
         }
     }
 
-    /// The signals in both sets.
-    pub const fn intersection(self, other: SignalSet) -> Self {
-        SignalSet(self.0 & other.0)
-    }
-
     /// The signals in this set and not in `other`.
     pub const fn difference(self, other: SignalSet) -> Self {
         SignalSet(self.0 & !other.0)
@@ -289,7 +284,6 @@ mod tests {
         assert_eq!(SignalSet::ALL.iter().count(), SignalId::ALL.len());
         assert_eq!(SignalSet::from_bits(req.bits()), Some(req));
         assert_eq!(SignalSet::from_bits(1 << SignalId::ALL.len()), None);
-        assert_eq!(req.intersection(have), have);
         assert_eq!(have.union(req), req);
         assert_eq!(req.difference(have), SignalSet::of(&[SignalId::GpsSpeed]));
         assert_eq!(

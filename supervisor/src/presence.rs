@@ -90,11 +90,16 @@ impl SignalPresence {
 
     /// The seen signals missing for at least `after_s` of driving.
     pub fn lost(&self, after_s: f64) -> SignalSet {
-        SignalId::ALL
-            .iter()
-            .zip(&self.missing_s)
-            .filter(|(_, m)| **m >= after_s)
-            .fold(SignalSet::EMPTY, |set, (id, _)| set.with(*id))
+        // Only the signals missing now have a missing time.
+        let mut lost = SignalSet::EMPTY;
+        for_each_bit(self.counting, |i| {
+            if let (Some(id), Some(m)) = (SignalId::ALL.get(i), self.missing_s.get(i))
+                && *m >= after_s
+            {
+                lost = lost.with(*id);
+            }
+        });
+        lost
     }
 
     /// Driving time `signal` has been missing, s (0 if present or never seen).
