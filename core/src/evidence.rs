@@ -114,11 +114,18 @@ pub struct Magnitude {
     pub sd: f64,
 }
 
+/// The evidence level at which a detector alone would decide. Detectors scale the increments
+/// they put into [`Evidence`] so that a CUSUM of them reaching this level
+/// means what their own decision means (a detector whose own CUSUM threshold is `h` emits
+/// `llr * DECISION_LEVEL / h`), so that the supervisor adds evidence of one scale; it is the
+/// default threshold of the supervisor's weighted-sum fusion.
+pub const DECISION_LEVEL: f64 = 12.0;
+
 /// What a detector reports each tick.
 ///
 /// `llr` holds per wheel and hypothesis a log-likelihood-ratio increment for "changed" against
 /// "nominal", so evidence from different detectors and ticks adds; detectors scale it so that
-/// accumulated evidence of [`DECISION_LEVEL`](crate::DECISION_LEVEL) means what their own
+/// accumulated evidence of [`DECISION_LEVEL`] means what their own
 /// decision means. An unavailable evidence has
 /// every increment zero, quality zero and a reason.
 ///

@@ -1,11 +1,44 @@
 //! # itpms-core
 //!
-//! The vocabulary of itpms, an indirect tyre-pressure and suspension fault detection library:
-//! wheels and per-wheel data, the [`VehicleSample`] a vehicle bus delivers each tick, the
-//! [`VehicleContext`] the supervisor estimates, the [`OperatingZone`] in which each detector
-//! can be trusted, the object-safe [`Detector`] trait with its [`Evidence`], the fused
-//! [`Diagnosis`], errors with a portable [`ErrorKind`], and the vehicle [`model`]s
-//! (quarter car, tyre).
+//! The vocabulary of itpms, an indirect tyre-pressure and suspension fault detection library,
+//! and the toolbox its detectors are built from.
+//!
+//! ## The vocabulary (the crate root)
+//!
+//! What every detector and integrator speaks:
+//!
+//! - wheels and per-wheel data: [`Wheel`], [`PerWheel`], [`WheelSet`], [`Axle`], [`Side`],
+//!   [`Pattern`];
+//! - one tick of bus data: [`VehicleSample`] with its [`Signal`]s (each valid, invalid or
+//!   absent), identified by [`SignalId`] and collected in [`SignalSet`]s; high-rate
+//!   [`Block`]s, [`ToothTimes`], the [`Gear`];
+//! - the driving situation the supervisor estimates, [`VehicleContext`], and the
+//!   [`OperatingZone`] in which a detector can be trusted (soft-edged [`Trapezoid`] ranges
+//!   over [`ContextQuantity`]s, [`RoadClass`]es);
+//! - the object-safe [`Detector`] trait and the [`Evidence`] it gives each tick (per wheel
+//!   and [`Hypothesis`], on the scale of [`DECISION_LEVEL`], with [`Magnitude`]s and an
+//!   [`Unavailable`] reason);
+//! - the fused [`Diagnosis`] with its [`Finding`] of a [`FaultKind`] and each detector's
+//!   [`Contribution`];
+//! - errors with a portable [`ErrorKind`]; the [`StateWriter`] and [`StateReader`] of a
+//!   detector's snapshot; the [`VehicleGeometry`] and [`DrivenAxle`].
+//!
+//! ## The toolbox (modules)
+//!
+//! What a detector may build on, each module named for what it holds:
+//!
+//! - [`model`]: the quarter car (transfer functions, poles, discretisation, the regression
+//!   of its coefficients, the road as a fifth state) and the tyre;
+//! - [`dsp`]: biquads, the decimator, the Goertzel bank;
+//! - [`estimation`]: RLS, the parameter Kalman filter, the state-variable filter, the
+//!   Riccati solver and the steady-state Kalman filter;
+//! - [`decision`]: CUSUM, the Gaussian shift increment, the learned shift test;
+//! - [`inputs`]: the tick clock, the wheel-speed inputs and driving limits, block timing
+//!   and running statistics;
+//! - [`frames`]: the corner feed and monitor, and the frames of the model-based and
+//!   chassis-acceleration detectors.
+//!
+//! The vocabulary never depends on the toolbox; the toolbox is built on the vocabulary.
 //!
 //! The crate is `#![no_std]` with `alloc`; the default `std` feature adds `std` integration
 //! of its dependencies. Nothing here panics on any input: NaN and infinities are data.
@@ -34,60 +67,35 @@ extern crate alloc;
 #[cfg(feature = "std")]
 extern crate std;
 
-mod biquad;
-mod clock;
+// The vocabulary every detector and integrator speaks.
 mod context;
-mod corner_monitor;
-mod decimator;
-mod decision;
 mod detector;
 mod diagnosis;
 mod error;
 mod evidence;
 mod geometry;
-mod goertzel;
-mod indicator_detector;
-pub mod model;
-mod model_detector;
-mod parameter_kalman;
-mod riccati;
-mod rls;
 mod sample;
-mod shift_test;
 mod signal;
 mod state;
-mod svf;
 mod wheel;
-mod wheel_inputs;
 mod zone;
 
-pub use biquad::{BandPass, Biquad};
-pub use clock::TickClock;
 pub use context::{ContextQuantity, RoadClass, RoadClassSet, VehicleContext};
-pub use corner_monitor::{
-    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MONITORED, MonitorParams,
-    after_block, between_blocks,
-};
-pub use decimator::Decimator;
-pub use decision::{Cusum, DECISION_LEVEL, gaussian_shift_llr};
 pub use detector::Detector;
 pub use diagnosis::{Contribution, Diagnosis, FaultKind, Finding};
 pub use error::{Error, ErrorKind};
-pub use evidence::{ByHypothesis, Evidence, Hypothesis, Magnitude, Unavailable};
+pub use evidence::{ByHypothesis, DECISION_LEVEL, Evidence, Hypothesis, Magnitude, Unavailable};
 pub use geometry::{DrivenAxle, VehicleGeometry};
-pub use goertzel::GoertzelBank;
-pub use indicator_detector::{CornerIndicators, IndicatorDetector, IndicatorTests};
-pub use model_detector::{CornerModel, ModelDetector};
-pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
-pub use riccati::{CareSolution, SteadyKalman, care_residual, solve_care, steady_kalman};
-pub use rls::{ParameterEstimator, Rls};
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};
-pub use shift_test::{Direction, SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};
-pub use svf::{StateVariableFilter, expm};
 pub use wheel::{Axle, Pattern, PerWheel, Side, Wheel, WheelSet};
-pub use wheel_inputs::{
-    BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long, steady_driving_zone,
-};
 pub use zone::{OperatingZone, Trapezoid};
+
+// The toolbox a detector may build on.
+pub mod decision;
+pub mod dsp;
+pub mod estimation;
+pub mod frames;
+pub mod inputs;
+pub mod model;

@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::Path;
 use std::time::Instant;
 
-use itpms_core::{ParameterKalman, Rls};
+use itpms_core::estimation::{ParameterKalman, Rls};
 use nalgebra::SVector;
 
 const ARX_SAMPLES: usize = 200_000;

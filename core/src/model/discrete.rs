@@ -193,7 +193,7 @@ impl QuarterCar {
         let mut m = SMatrix::<f64, 5, 5>::zeros();
         m.fixed_view_mut::<4, 4>(0, 0).copy_from(&(ss.a * ts));
         m.fixed_view_mut::<4, 1>(0, 4).copy_from(&(ss.b * ts));
-        let e = crate::svf::expm(&m);
+        let e = crate::estimation::expm(&m);
         let ad: Matrix4<f64> = e.fixed_view::<4, 4>(0, 0).into_owned();
         let bd = e.fixed_view::<4, 1>(0, 4).into_owned();
         // Faddeev-LeVerrier: det(zI - A) = z^4 + c1 z^3 + ... + c4 and

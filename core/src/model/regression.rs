@@ -24,8 +24,8 @@ use nalgebra::{Matrix4, RowVector4, SMatrix, SVector, Vector4};
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
+use crate::estimation::{StateVariableFilter, expm};
 use crate::model::{QuarterCarParams, TransferFunction};
-use crate::svf::{StateVariableFilter, expm};
 
 /// Number of coefficients of the chassis-acceleration transfer function.
 pub const COEFFICIENTS: usize = 6;
@@ -128,7 +128,7 @@ impl Coefficients {
 ///
 /// ```
 /// use itpms_core::model::{Coefficients, ContinuousRegressor, QuarterCarParams};
-/// use itpms_core::Rls;
+/// use itpms_core::estimation::Rls;
 /// use nalgebra::{Matrix4, SVector, Vector4};
 /// // Noise-free data from the exact quarter car driven by a smooth road, sampled at 2 kHz.
 /// let params = QuarterCarParams::default();

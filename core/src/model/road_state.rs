@@ -6,8 +6,8 @@
 use nalgebra::{DMatrix, DVector};
 
 use crate::error::Error;
+use crate::estimation::{SteadyKalman, steady_kalman};
 use crate::model::QuarterCar;
-use crate::riccati::{SteadyKalman, steady_kalman};
 
 /// The five-state model `x = [xs, xs', xus, xus', xr]`: `x' = A x + Gamma w`, `y = C x`.
 #[derive(Clone, Debug, PartialEq)]

@@ -14,7 +14,7 @@
 //!   road-input signal; `chassis-spectrum`, `uio` and `kalman-input` for cars with per-corner chassis
 //!   accelerometers.
 //!
-//! With the `typetag` feature, [`DetectorConfig`] also (de)serialises detector parameters as
+//! With the `typetag` feature, `DetectorConfig` also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
 //! dropped by a foreign linker, so the explicit registry stays the way the crate itself uses.
 //!

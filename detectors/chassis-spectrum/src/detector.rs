@@ -5,10 +5,12 @@
 use alloc::vec;
 use alloc::vec::Vec;
 
-use itpms_core::{
-    CornerData, CornerIndicators, Direction, Error, FeedParams, GoertzelBank, IndicatorDetector,
-    IndicatorTests, Magnitude, ShiftParams, StateReader, StateWriter, VehicleSample,
+use itpms_core::decision::{Direction, ShiftParams};
+use itpms_core::dsp::GoertzelBank;
+use itpms_core::frames::{
+    CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
+use itpms_core::{Error, Magnitude, StateReader, StateWriter, VehicleSample};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of [`ChassisSpectrum`].

@@ -1,7 +1,8 @@
 //! A bank of parameter Kalman filters, each tuned for one fault (thesis 5.4.5's proposal).
 
+use itpms_core::Error;
+use itpms_core::estimation::ParameterKalman;
 use itpms_core::model::{COEFFICIENTS, QuarterCarParams};
-use itpms_core::{Error, ParameterKalman};
 use nalgebra::SVector;
 
 use crate::cautious::{Cautious, CautiousParams};

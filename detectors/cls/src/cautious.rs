@@ -1,7 +1,8 @@
 //! Cautious least squares (thesis 5.4.3.2, eqs 5.48-5.54) on any recursive estimator.
 
+use itpms_core::Error;
+use itpms_core::estimation::ParameterEstimator;
 use itpms_core::model::COEFFICIENTS;
-use itpms_core::{Error, ParameterEstimator};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -54,7 +55,7 @@ impl CautiousParams {
 ///
 /// ```
 /// use itpms_cls::{Cautious, CautiousParams};
-/// use itpms_core::Rls;
+/// use itpms_core::estimation::Rls;
 /// use nalgebra::SVector;
 /// let safe = SVector::<f64, 6>::repeat(1.0);
 /// let mut cls = Cautious::new(Rls::new(safe, 1.0, 1.0)?, safe, CautiousParams::default())?;
@@ -241,7 +242,7 @@ pub fn pull_toward<const N: usize>(
 mod tests {
     #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
     use super::*;
-    use itpms_core::Rls;
+    use itpms_core::estimation::Rls;
 
     /// One pull with a diagonal covariance is the scalar Bayesian update of each parameter
     /// toward its safe value: `theta + P/(1/psi + P) (s - theta)`, `P psi^-1 / (1/psi + P)`.

@@ -4,13 +4,17 @@
 
 use alloc::vec::Vec;
 
+use itpms_core::decision::Cusum;
+use itpms_core::estimation::Rls;
+use itpms_core::frames::{CornerData, CornerFeed, FeedParams};
+use itpms_core::inputs::Welford;
 use itpms_core::model::{
     COEFFICIENTS, Coefficients, ContinuousRegressor, Instruments, QuarterCarParams,
 };
 use itpms_core::{
-    ContextQuantity, CornerData, CornerFeed, Cusum, DECISION_LEVEL, Detector, Error, Evidence,
-    FeedParams, Hypothesis, OperatingZone, PerWheel, Rls, SignalId, SignalSet, StateReader,
-    StateWriter, Trapezoid, Unavailable, VehicleContext, VehicleSample, Welford, Wheel, WheelSet,
+    ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, OperatingZone,
+    PerWheel, SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable,
+    VehicleContext, VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};

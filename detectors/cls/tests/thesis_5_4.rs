@@ -7,8 +7,10 @@
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
 
 use itpms_cls::{Cautious, CautiousParams, FaultClass, KalmanBank, classify};
+use itpms_core::estimation::{
+    ParameterEstimator, ParameterKalman, Rls, normalised_euclidean_norm_percent,
+};
 use itpms_core::model::{Coefficients, ContinuousRegressor, Instruments, QuarterCarParams};
-use itpms_core::{ParameterEstimator, ParameterKalman, Rls, normalised_euclidean_norm_percent};
 use itpms_sim::rig::{Rig, RigConfig};
 use nalgebra::SVector;
 

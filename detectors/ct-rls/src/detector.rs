@@ -1,11 +1,10 @@
 //! The continuous-time RLS detector: each corner's transfer function from road input to
 //! chassis acceleration, and the physical ratios it implies, against what was learned.
 
+use itpms_core::estimation::Rls;
+use itpms_core::frames::{CornerData, CornerModel, FeedParams, ModelDetector, MonitorParams};
 use itpms_core::model::{COEFFICIENTS, Coefficients, QuarterCarParams, Ratios};
-use itpms_core::{
-    CornerData, CornerModel, Error, FeedParams, ModelDetector, MonitorParams, Rls, StateReader,
-    StateWriter,
-};
+use itpms_core::{Error, StateReader, StateWriter};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 

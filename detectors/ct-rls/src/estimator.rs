@@ -1,7 +1,7 @@
 //! The continuous-time estimator: the state-variable filter's regression fed to a recursive
 //! estimator.
 
-use itpms_core::ParameterEstimator;
+use itpms_core::estimation::ParameterEstimator;
 use itpms_core::model::{COEFFICIENTS, Coefficients, ContinuousRegressor, Instruments};
 use serde::{Deserialize, Serialize};
 
@@ -27,7 +27,7 @@ pub enum Method {
 /// rate is free of the sensor rate.
 ///
 /// ```
-/// use itpms_core::Rls;
+/// use itpms_core::estimation::Rls;
 /// use itpms_core::model::{Coefficients, QuarterCarParams};
 /// use itpms_ct_rls::CtEstimator;
 /// use itpms_sim::rig::{NoiseColour, Rig, RigConfig};

@@ -7,8 +7,9 @@
 //! tables.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
 
+use itpms_core::RoadClass;
+use itpms_core::estimation::{Rls, normalised_euclidean_norm_percent};
 use itpms_core::model::{Coefficients, Discretisation};
-use itpms_core::{Rls, RoadClass, normalised_euclidean_norm_percent};
 use itpms_ct_rls::{CtEstimator, Method};
 use itpms_dt_rls::ArxEstimator;
 use itpms_sim::rig::{Rig, RigConfig};

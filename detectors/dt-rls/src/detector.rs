@@ -2,11 +2,10 @@
 //! mapped back to continuous time, and the physical ratios they imply against what was
 //! learned.
 
+use itpms_core::estimation::Rls;
+use itpms_core::frames::{CornerData, CornerModel, FeedParams, ModelDetector, MonitorParams};
 use itpms_core::model::{Discretisation, QuarterCarParams, Ratios};
-use itpms_core::{
-    CornerData, CornerModel, Error, FeedParams, ModelDetector, MonitorParams, Rls, StateReader,
-    StateWriter,
-};
+use itpms_core::{Error, StateReader, StateWriter};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 

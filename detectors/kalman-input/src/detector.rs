@@ -2,10 +2,12 @@
 //! its gain over the chassis acceleration and its rate in the wheel-hop band, each learned
 //! and tested for a fall.
 
-use itpms_core::{
-    BandPass, CornerData, CornerIndicators, Error, FeedParams, IndicatorDetector, IndicatorTests,
-    Magnitude, ShiftParams, VehicleSample,
+use itpms_core::decision::ShiftParams;
+use itpms_core::dsp::BandPass;
+use itpms_core::frames::{
+    CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
+use itpms_core::{Error, Magnitude, VehicleSample};
 use serde::{Deserialize, Serialize};
 
 use crate::filter::{FilterParams, RoadKalman};

@@ -3,8 +3,9 @@
 //! steady-state continuous filter from the algebraic Riccati equation, advanced exactly
 //! between samples.
 
+use itpms_core::Error;
+use itpms_core::estimation::expm;
 use itpms_core::model::QuarterCarParams;
-use itpms_core::{Error, expm};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 

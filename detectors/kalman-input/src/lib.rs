@@ -3,7 +3,7 @@
 //! The enhanced Kalman filter of the thesis (5.5, DOMAIN.md 6.5): per corner, the quarter
 //! car with the road displacement as a fifth state (first-order filtered white noise), the
 //! steady-state filter from the continuous algebraic Riccati equation
-//! ([`itpms_core::steady_kalman`], which copes with the model's observability condition
+//! ([`itpms_core::estimation::steady_kalman`], which copes with the model's observability condition
 //! number of about 1.7e9), and its tyre-deflection estimate `xus - xr` from the chassis
 //! acceleration alone; the detector reads the estimate's gain and rate in the wheel-hop band
 //! against what it learned after a reset.

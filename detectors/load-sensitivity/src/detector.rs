@@ -38,11 +38,15 @@
 
 use alloc::vec::Vec;
 
+use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::estimation::Rls;
+use itpms_core::inputs::{
+    BlockTimer, DrivingLimits, TickClock, Welford, WheelInputs, read_accel_long,
+};
 use itpms_core::{
-    Axle, BlockTimer, Cusum, DECISION_LEVEL, Detector, DrivenAxle, DrivingLimits, Error, Evidence,
-    Hypothesis, Magnitude, OperatingZone, Rls, SignalId, SignalSet, StateReader, StateWriter,
-    TickClock, Unavailable, VehicleContext, VehicleGeometry, VehicleSample, Welford, Wheel,
-    WheelInputs, WheelSet, gaussian_shift_llr, read_accel_long,
+    Axle, DECISION_LEVEL, Detector, DrivenAxle, Error, Evidence, Hypothesis, Magnitude,
+    OperatingZone, SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext,
+    VehicleGeometry, VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};

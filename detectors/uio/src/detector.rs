@@ -1,10 +1,11 @@
 //! The unknown-input-observer detector: the road reconstructed per corner, three tests on
 //! the reconstruction and their two-of-three vote.
 
-use itpms_core::{
-    CornerData, CornerIndicators, Error, FeedParams, IndicatorDetector, IndicatorTests,
-    ShiftParams, VehicleSample,
+use itpms_core::decision::ShiftParams;
+use itpms_core::frames::{
+    CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
+use itpms_core::{Error, VehicleSample};
 use serde::{Deserialize, Serialize};
 
 use crate::indicators::{Bands, IndicatorWindow, WindowIndicators};

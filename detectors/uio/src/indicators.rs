@@ -15,7 +15,7 @@
 //! 3. *phase portrait*: the mean angular rate of the wheel-hop band's phase portrait
 //!    `(u, u')`, `sqrt(var u' / var u)` (falls with the wheel hop).
 
-use itpms_core::BandPass;
+use itpms_core::dsp::BandPass;
 use serde::{Deserialize, Serialize};
 
 /// Bands of the indicators.

@@ -27,8 +27,9 @@
 
 use core::f64::consts::PI;
 
+use itpms_core::Error;
+use itpms_core::estimation::expm;
 use itpms_core::model::QuarterCarParams;
-use itpms_core::{Error, expm};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 

@@ -2,7 +2,8 @@
 //! initial state, and the noise-free reconstruction of a class C road at 80 km/h.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
 
-use itpms_core::{Biquad, RoadClass};
+use itpms_core::RoadClass;
+use itpms_core::dsp::Biquad;
 use itpms_sim::rig::{Rig, RigConfig};
 use itpms_uio::{ObserverParams, RoadObserver};
 

@@ -2,14 +2,16 @@
 
 use alloc::vec::Vec;
 
+use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::inputs::TickClock;
 use itpms_core::{
-    ContextQuantity, Cusum, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
-    OperatingZone, PerWheel, Signal, SignalId, SignalSet, StateReader, StateWriter, TickClock,
-    Trapezoid, Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+    ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
+    OperatingZone, PerWheel, Signal, SignalId, SignalSet, StateReader, StateWriter, Trapezoid,
+    Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
-use itpms_core::{Biquad, Decimator, GoertzelBank};
+use itpms_core::dsp::{Biquad, Decimator, GoertzelBank};
 
 /// Speed bands with a reference of their own, upper edges in m/s. One band: references per
 /// band learn more slowly, and a band first met after a deflation would learn the deflated

@@ -33,5 +33,5 @@ extern crate alloc;
 mod detector;
 
 pub use detector::{SpectrumParams, WheelSpectrum};
-pub use itpms_core::Biquad;
-pub use itpms_core::GoertzelBank;
+pub use itpms_core::dsp::Biquad;
+pub use itpms_core::dsp::GoertzelBank;

@@ -9,14 +9,17 @@
 
 use alloc::vec::Vec;
 
+use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::inputs::TickClock;
 use itpms_core::{
-    Cusum, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
-    PerWheel, SignalId, SignalSet, StateReader, StateWriter, TickClock, Unavailable,
-    VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+    DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel,
+    SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext, VehicleSample,
+    Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
-use itpms_core::{BlockTimer, VehicleGeometry, Welford, WheelInputs, steady_driving_zone};
+use itpms_core::VehicleGeometry;
+use itpms_core::inputs::{BlockTimer, Welford, WheelInputs, steady_driving_zone};
 
 /// The inflation measure of eq 5.102: `|(w_FL + w_RR) - (w_FR + w_RL)| / mean(w)`.
 ///

@@ -36,5 +36,6 @@ mod beta;
 mod radius;
 
 pub use beta::{BetaComparator, BetaParams, DIAGONALS, beta, signed_beta};
-pub use itpms_core::{DrivenAxle, VehicleGeometry, Welford, WheelInputs};
+pub use itpms_core::inputs::{Welford, WheelInputs};
+pub use itpms_core::{DrivenAxle, VehicleGeometry};
 pub use radius::{RadiusDeviation, RadiusParams};

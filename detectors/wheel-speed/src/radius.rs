@@ -36,17 +36,19 @@
 
 use alloc::vec::Vec;
 
+use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::estimation::Rls;
+use itpms_core::inputs::TickClock;
 use itpms_core::{
-    Cusum, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
-    PerWheel, Rls, SignalId, SignalSet, StateReader, StateWriter, TickClock, Unavailable,
-    VehicleContext, VehicleSample, Wheel, WheelSet, gaussian_shift_llr,
+    DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel,
+    SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext, VehicleSample,
+    Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use itpms_core::{
-    BlockTimer, DrivingLimits, VehicleGeometry, Welford, WheelInputs, read_accel_long,
-};
+use itpms_core::VehicleGeometry;
+use itpms_core::inputs::{BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long};
 
 /// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
 const AXLE_FLOOR: f64 = 0.001;

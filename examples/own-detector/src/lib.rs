@@ -19,10 +19,12 @@
 //! # Ok::<(), itpms_detectors::ConfigError>(())
 //! ```
 
+use itpms_core::decision::gaussian_shift_llr;
+use itpms_core::inputs::TickClock;
 use itpms_core::{
     Axle, ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, OperatingZone,
-    PerWheel, SignalId, SignalSet, StateReader, StateWriter, TickClock, Trapezoid, Unavailable,
-    VehicleContext, VehicleSample, Wheel, gaussian_shift_llr,
+    PerWheel, SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable,
+    VehicleContext, VehicleSample, Wheel,
 };
 use itpms_detectors::DetectorParams;
 use serde::{Deserialize, Serialize};

@@ -4,7 +4,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use crate::error::Error;
-use crate::rls::{ParameterEstimator, check_state, gain_step};
+use crate::estimation::{ParameterEstimator, check_state, gain_step};
 
 /// Kalman estimate of `theta` in `y = phi^T theta + v` when `theta` drifts as a random walk:
 /// `theta(k+1) = theta(k) + w`, `w ~ N(0, Rw I)`, `v ~ N(0, Rv)` (thesis 5.4: the "tuned"
@@ -12,7 +12,7 @@ use crate::rls::{ParameterEstimator, check_state, gain_step};
 /// is recursive least squares without forgetting.
 ///
 /// ```
-/// use itpms_core::ParameterKalman;
+/// use itpms_core::estimation::ParameterKalman;
 /// use nalgebra::SVector;
 /// // y = 2 + 3 x, then the slope steps to 4: the filter follows.
 /// let mut kf = ParameterKalman::<2>::new(SVector::zeros(), 1000.0, 1e-4, 1e-4)?;
@@ -163,7 +163,7 @@ impl<const N: usize> ParameterEstimator<N> for ParameterKalman<N> {
 /// finite, or `|theta|` is zero.
 ///
 /// ```
-/// use itpms_core::normalised_euclidean_norm_percent;
+/// use itpms_core::estimation::normalised_euclidean_norm_percent;
 /// let en = normalised_euclidean_norm_percent(&[3.0, 4.0], &[3.0, 3.9]);
 /// assert!((en - (5.0 - 3.9f64.hypot(3.0)) / 5.0 * 100.0).abs() < 1e-12);
 /// assert!(normalised_euclidean_norm_percent(&[0.0], &[1.0]).is_nan());
@@ -183,7 +183,7 @@ pub fn normalised_euclidean_norm_percent(actual: &[f64], estimated: &[f64]) -> f
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::Rls;
+    use crate::estimation::Rls;
 
     fn xorshift(seed: u64) -> impl FnMut() -> f64 {
         let mut state = seed;

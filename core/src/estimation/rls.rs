@@ -37,7 +37,7 @@ pub(crate) fn gain_step<const N: usize>(
 /// A recursive estimator of `theta` in `y = phi^T theta + e` ([`Rls`], [`ParameterKalman`]),
 /// so that a method such as cautious least squares can run on either.
 ///
-/// [`ParameterKalman`]: crate::ParameterKalman
+/// [`ParameterKalman`]: crate::estimation::ParameterKalman
 pub trait ParameterEstimator<const N: usize> {
     /// One measurement update; returns the a-priori prediction error (NaN for ignored data).
     fn update(&mut self, phi: &SVector<f64, N>, y: f64) -> f64;
@@ -73,7 +73,7 @@ pub(crate) fn check_state<const N: usize>(
 /// (memory about `1 / (1 - lambda)` samples).
 ///
 /// ```
-/// use itpms_core::Rls;
+/// use itpms_core::estimation::Rls;
 /// use nalgebra::SVector;
 /// // y = 2 + 3 x, exactly.
 /// let mut rls = Rls::<2>::new(SVector::zeros(), 1000.0, 1.0)?;

@@ -18,7 +18,7 @@ const TAPS: usize = 32;
 /// sample passes unfiltered) when the input rate leaves no such room.
 ///
 /// ```
-/// use itpms_core::Decimator;
+/// use itpms_core::dsp::Decimator;
 /// let mut d = Decimator::new(68.0, 1000.0);
 /// assert_eq!(d.factor(), 4);
 /// assert_eq!(d.output_rate_hz(), 250.0);

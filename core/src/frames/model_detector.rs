@@ -5,13 +5,13 @@
 use alloc::vec::Vec;
 
 use crate::context::{ContextQuantity, VehicleContext};
-use crate::corner_monitor::{
-    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MonitorParams, after_block,
-    between_blocks,
-};
 use crate::detector::Detector;
 use crate::error::Error;
 use crate::evidence::{Evidence, Hypothesis};
+use crate::frames::{
+    CornerData, CornerFeed, CornerMonitor, FeedParams, MONITOR_PARTS, MonitorParams, after_block,
+    between_blocks,
+};
 use crate::model::Ratios;
 use crate::sample::VehicleSample;
 use crate::state::{StateReader, StateWriter};

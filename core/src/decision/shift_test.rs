@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::decision::{Cusum, gaussian_shift_llr};
 use crate::error::Error;
-use crate::wheel_inputs::Welford;
+use crate::inputs::Welford;
 
 /// Which way the tested change moves the indicator.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -88,7 +88,7 @@ pub const SHIFT_TEST_PARTS: usize = 7;
 /// `shift` beyond `tolerance` against no change to a one-sided CUSUM.
 ///
 /// ```
-/// use itpms_core::{Direction, ShiftParams, ShiftTest};
+/// use itpms_core::decision::{Direction, ShiftParams, ShiftTest};
 /// let params = ShiftParams {
 ///     settle_blocks: 1,
 ///     learn_blocks: 10,

@@ -72,7 +72,7 @@ impl Biquad {
 /// octave peaks near 0.7).
 ///
 /// ```
-/// use itpms_core::{BandPass, Biquad};
+/// use itpms_core::dsp::{BandPass, Biquad};
 /// let bp = BandPass::new([7.0, 15.0], 500.0);
 /// let hp = Biquad::high_pass(7.0, 500.0);
 /// let lp = Biquad::low_pass(15.0, 500.0);

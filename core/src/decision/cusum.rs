@@ -1,23 +1,16 @@
-//! Decision primitives shared by detectors and the supervisor: a one-sided CUSUM on
-//! log-likelihood-ratio increments and the Gaussian mean-shift increment it usually sums.
+//! [`Cusum`]: Page's one-sided CUSUM on log-likelihood-ratio increments, and the Gaussian
+//! mean-shift increment it usually sums ([`gaussian_shift_llr`]).
 
 use serde::{Deserialize, Serialize};
 
 use crate::error::Error;
-
-/// The evidence level at which a detector alone would decide. Detectors scale the increments
-/// they put into [`Evidence`](crate::Evidence) so that a CUSUM of them reaching this level
-/// means what their own decision means (a detector whose own CUSUM threshold is `h` emits
-/// `llr * DECISION_LEVEL / h`), so that the supervisor adds evidence of one scale; it is the
-/// default threshold of the supervisor's weighted-sum fusion.
-pub const DECISION_LEVEL: f64 = 12.0;
 
 /// Log-likelihood ratio of one measurement `x` with noise sd `sigma` for a mean shift to
 /// `shift` against mean 0: `(shift x - shift^2 / 2) / sigma^2`. Zero for non-finite input
 /// or a non-positive `sigma`.
 ///
 /// ```
-/// use itpms_core::gaussian_shift_llr;
+/// use itpms_core::decision::gaussian_shift_llr;
 /// assert_eq!(gaussian_shift_llr(0.5, 1.0, 1.0), 0.0); // half-way: no preference
 /// assert!(gaussian_shift_llr(1.0, 1.0, 1.0) > 0.0);
 /// assert_eq!(gaussian_shift_llr(f64::NAN, 1.0, 1.0), 0.0);
@@ -31,7 +24,7 @@ pub fn gaussian_shift_llr(x: f64, shift: f64, sigma: f64) -> f64 {
 /// the time the statistic last left zero (the estimated change time).
 ///
 /// ```
-/// use itpms_core::Cusum;
+/// use itpms_core::decision::Cusum;
 /// let mut c = Cusum::new(5.0)?;
 /// for t in 0..10 {
 ///     c.update(-1.0, t as f64); // nominal: stays at zero

@@ -8,7 +8,8 @@ use crate::evidence::Unavailable;
 /// reports gaps, so that a detector never integrates across a jump or backwards in time.
 ///
 /// ```
-/// use itpms_core::{TickClock, Unavailable};
+/// use itpms_core::Unavailable;
+/// use itpms_core::inputs::TickClock;
 /// let mut clock = TickClock::new(0.5);
 /// assert_eq!(clock.advance(1.0), Ok(None)); // first tick: no step yet
 /// assert_eq!(clock.advance(1.012), Ok(Some(0.012000000000000011)));

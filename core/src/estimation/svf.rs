@@ -22,7 +22,7 @@ use crate::error::Error;
 /// use nalgebra::Matrix2;
 /// // A harmonic oscillator turned a quarter period.
 /// let quarter = Matrix2::new(0.0, 1.0, -1.0, 0.0) * core::f64::consts::FRAC_PI_2;
-/// let e = itpms_core::expm(&quarter);
+/// let e = itpms_core::estimation::expm(&quarter);
 /// assert!((e - Matrix2::new(0.0, 1.0, -1.0, 0.0)).abs().max() < 1e-12);
 /// ```
 pub fn expm<const M: usize>(m: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
@@ -49,7 +49,7 @@ pub fn expm<const M: usize>(m: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
 /// A state-variable filter of order `N`; see the module documentation.
 ///
 /// ```
-/// use itpms_core::StateVariableFilter;
+/// use itpms_core::estimation::StateVariableFilter;
 /// // A unit step through lambda^2 / (s + lambda)^2: y_f(t) = 1 - (1 + lambda t) e^(-lambda t).
 /// let mut f = StateVariableFilter::<2>::new(5.0)?;
 /// let dt = 1e-3;

@@ -6,13 +6,13 @@
 use alloc::vec::Vec;
 
 use crate::context::{ContextQuantity, VehicleContext};
-use crate::corner_monitor::{CornerData, CornerFeed, FeedParams, after_block, between_blocks};
-use crate::decision::DECISION_LEVEL;
+use crate::decision::{SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
 use crate::detector::Detector;
 use crate::error::Error;
+use crate::evidence::DECISION_LEVEL;
 use crate::evidence::{Evidence, Hypothesis, Magnitude};
+use crate::frames::{CornerData, CornerFeed, FeedParams, after_block, between_blocks};
 use crate::sample::VehicleSample;
-use crate::shift_test::{SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
 use crate::state::{StateReader, StateWriter};
 use crate::wheel::{PerWheel, Wheel, WheelSet};
 use crate::zone::{OperatingZone, Trapezoid};

@@ -49,7 +49,7 @@ pub fn care_residual(
 /// and `Q` symmetric positive semi-definite; `A` square, all `n x n`.
 ///
 /// ```
-/// use itpms_core::solve_care;
+/// use itpms_core::estimation::solve_care;
 /// use nalgebra::DMatrix;
 /// // Scalar: 2 a x - g x^2 + q = 0 with a = 1, g = 1, q = 1: x = 1 + sqrt(2).
 /// let one = DMatrix::from_element(1, 1, 1.0);

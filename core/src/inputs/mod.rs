@@ -1,0 +1,18 @@
+//! Reading a tick's inputs: the timing checks every detector makes, the wheel speeds read
+//! and checked against the driving limits of steady driving, and the block timing and
+//! running statistics the wheel-speed detectors share.
+//!
+//! - [`TickClock`]: timestamps that repeat, go backwards or leave a gap;
+//! - [`WheelInputs`]: the four wheel speeds of one tick with the cornering kinematics, and
+//!   [`DrivingLimits`] with [`steady_driving_zone`], what counts as steady driving;
+//!   [`read_accel_long`], the longitudinal acceleration;
+//! - [`BlockTimer`] and [`Welford`]: blocks of valid driving and their running mean and
+//!   variance.
+
+mod clock;
+mod wheel_inputs;
+
+pub use clock::TickClock;
+pub use wheel_inputs::{
+    BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long, steady_driving_zone,
+};
