@@ -408,29 +408,13 @@ impl ContextEstimator {
 
     /// Estimates the context of `sample`.
     pub fn update(&mut self, sample: &VehicleSample<'_>) -> &VehicleContext {
-        let p = self.params;
         let t = sample.time_s;
         let dt = step_s(t, &mut self.last_time_s);
-        let mut wheels = [f64::NAN; 4];
-        let mut all_valid = true;
-        for (slot, w) in wheels.iter_mut().zip(Wheel::ALL) {
-            match sample.wheel_speed_radps[w].finite() {
-                Some(v) => *slot = v,
-                None => all_valid = false,
-            }
-        }
-        // Summed by axle, so that a left-right mirror of the wheels gives the same bits.
-        let [fl, fr, rl, rr] = wheels;
-        let wheel_sum = (fl + fr) + (rl + rr);
-        let wheel_speed = if all_valid {
-            0.25 * wheel_sum * p.nominal_rolling_radius_m
-        } else {
-            f64::NAN
-        };
+        let wheels = WheelSpeeds::read(sample, self.params.nominal_rolling_radius_m);
         let speed = sample
             .vehicle_speed_mps
             .finite()
-            .unwrap_or(wheel_speed)
+            .unwrap_or(wheels.speed_mps)
             .max(0.0);
         let speed = if speed.is_finite() { speed } else { f64::NAN };
         let yaw = sample.yaw_rate_radps.finite();
@@ -439,25 +423,36 @@ impl ContextEstimator {
             .finite()
             .or(yaw.map(|r| r * speed))
             .unwrap_or(f64::NAN);
-        let accel_long = sample.accel_long_mps2.finite().unwrap_or(f64::NAN);
         let braking =
             sample.brake_active.get() == Some(true) || sample.abs_active.get() == Some(true);
-        let spread = if all_valid && wheel_speed > 5.0 {
-            let (lo, hi) = wheels
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
-                    (lo.min(v), hi.max(v))
-                });
-            (hi - lo) / (0.25 * wheel_sum)
-        } else {
-            0.0
-        };
         let straight = accel_lat.is_nan() || libm::fabs(accel_lat) < 1.0;
         let slipping = sample.abs_active.get() == Some(true)
             || sample.esc_active.get() == Some(true)
-            || (straight && spread > p.slip_spread);
+            || (straight && wheels.spread() > self.params.slip_spread);
+        self.track_stops(sample, speed, dt);
+        let road_class = self.road_class(sample, &wheels, speed, dt);
+        self.context = VehicleContext {
+            time_s: t,
+            speed_mps: speed,
+            steering_wheel_angle_rad: sample.steering_wheel_angle_rad.finite().unwrap_or(f64::NAN),
+            accel_lat_mps2: accel_lat,
+            accel_long_mps2: sample.accel_long_mps2.finite().unwrap_or(f64::NAN),
+            braking,
+            slipping,
+            added_load_kg: f64::NAN,
+            load_changed: t < self.load_changed_until_s,
+            road_class,
+            time_since_reset_s: self.driving_since_reset_s,
+            available: sample.available_signals(),
+        };
+        &self.context
+    }
 
-        // Stops and load changes.
+    /// Stops and load changes: a standstill in which a door opened, or (without door
+    /// signals) one of at least `stop_s`, flags a load change from moving off; driving time
+    /// since reset.
+    fn track_stops(&mut self, sample: &VehicleSample<'_>, speed: f64, dt: f64) {
+        let t = sample.time_s;
         let moving = speed > 1.0;
         if speed.is_finite() && !moving {
             if t.is_finite() {
@@ -469,16 +464,26 @@ impl ContextEstimator {
         } else if moving {
             let doors_known = sample.door_open.is_valid();
             if let Some(since) = self.stopped_since_s.take()
-                && (self.door_opened || (!doors_known && t - since >= p.stop_s))
+                && (self.door_opened || (!doors_known && t - since >= self.params.stop_s))
             {
-                self.load_changed_until_s = t + p.load_changed_hold_s;
+                self.load_changed_until_s = t + self.params.load_changed_hold_s;
             }
             self.door_opened = false;
             self.driving_since_reset_s += dt;
         }
+    }
 
-        // Road class from chassis acceleration: each corner's variance about its own slow
-        // mean (sensor offset), averaged over the corners that have the signal.
+    /// The road class: from chassis acceleration where fitted, else from the wheel speeds.
+    fn road_class(
+        &mut self,
+        sample: &VehicleSample<'_>,
+        wheels: &WheelSpeeds,
+        speed: f64,
+        dt: f64,
+    ) -> Option<RoadClass> {
+        let p = self.params;
+        // Each corner's variance about its own slow mean (sensor offset), averaged over the
+        // corners that have the signal.
         let mut sq = 0.0;
         let mut n = 0u32;
         let k = (dt / p.road_window_s).min(1.0);
@@ -500,12 +505,13 @@ impl ContextEstimator {
         } else if n == 0 {
             self.road_time_s = 0.0;
         }
-        if all_valid {
-            self.roughness.update(t, dt, wheels, speed, &p);
+        if wheels.all_valid {
+            self.roughness
+                .update(sample.time_s, dt, wheels.radps, speed, &p);
         } else {
             self.roughness.interrupt();
         }
-        let road_class = if self.road_time_s >= p.road_window_s && self.speed_mean > 5.0 {
+        if self.road_time_s >= p.road_window_s && self.speed_mean > 5.0 {
             RoadClass::from_psd_n0(self.accel_sq / (self.speed_mean * self.road_gain))
         } else if n == 0 && self.roughness.time_s >= WHEEL_WINDOWS * p.road_window_s {
             // A negative covariance (noise on a very smooth road) reads as class A.
@@ -513,23 +519,59 @@ impl ContextEstimator {
             RoadClass::from_psd_n0(gd)
         } else {
             None
-        };
+        }
+    }
+}
 
-        self.context = VehicleContext {
-            time_s: t,
-            speed_mps: speed,
-            steering_wheel_angle_rad: sample.steering_wheel_angle_rad.finite().unwrap_or(f64::NAN),
-            accel_lat_mps2: accel_lat,
-            accel_long_mps2: accel_long,
-            braking,
-            slipping,
-            added_load_kg: f64::NAN,
-            load_changed: t < self.load_changed_until_s,
-            road_class,
-            time_since_reset_s: self.driving_since_reset_s,
-            available: sample.available_signals(),
+/// The four wheel speeds of a tick.
+struct WheelSpeeds {
+    /// FL, FR, RL, RR, rad/s (NaN where not valid).
+    radps: [f64; 4],
+    all_valid: bool,
+    /// Summed by axle, so that a left-right mirror of the wheels gives the same bits.
+    sum: f64,
+    /// The mean wheel speed at the nominal rolling radius, m/s (NaN unless all valid).
+    speed_mps: f64,
+}
+
+impl WheelSpeeds {
+    fn read(sample: &VehicleSample<'_>, rolling_radius_m: f64) -> Self {
+        let mut radps = [f64::NAN; 4];
+        let mut all_valid = true;
+        for (slot, w) in radps.iter_mut().zip(Wheel::ALL) {
+            match sample.wheel_speed_radps[w].finite() {
+                Some(v) => *slot = v,
+                None => all_valid = false,
+            }
+        }
+        let [fl, fr, rl, rr] = radps;
+        let sum = (fl + fr) + (rl + rr);
+        let speed_mps = if all_valid {
+            0.25 * sum * rolling_radius_m
+        } else {
+            f64::NAN
         };
-        &self.context
+        WheelSpeeds {
+            radps,
+            all_valid,
+            sum,
+            speed_mps,
+        }
+    }
+
+    /// The relative spread of the four wheel speeds above 5 m/s, else 0.
+    fn spread(&self) -> f64 {
+        if self.all_valid && self.speed_mps > 5.0 {
+            let (lo, hi) = self
+                .radps
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            (hi - lo) / (0.25 * self.sum)
+        } else {
+            0.0
+        }
     }
 }
 

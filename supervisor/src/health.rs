@@ -177,8 +177,7 @@ impl SignalHealth {
     /// Checks one tick; `Some` with the changed sample only when a wheel is flagged (most
     /// ticks pass as they are, without a copy).
     pub fn check<'a>(&mut self, sample: &VehicleSample<'a>) -> Option<VehicleSample<'a>> {
-        let p = self.params;
-        if !p.enabled {
+        if !self.params.enabled {
             return None;
         }
         let t = sample.time_s;
@@ -192,19 +191,143 @@ impl SignalHealth {
         if t.is_finite() && (self.last_time_s.is_nan() || t >= self.last_time_s) {
             self.last_time_s = t;
         }
-        let now = self.last_time_s;
         let speeds = sample.wheel_speed_radps;
-        let mut flag = PerWheel::splat(false);
-        for w in Wheel::ALL {
+        let mut flag = PerWheel::from_fn(|w| {
             let can_bad = matches!(speeds[w], Signal::Valid(v) if !v.is_finite());
             let block_bad = sample.wheel_speed_high_rate[w]
                 .is_some_and(|b| !b.values.iter().sum::<f64>().is_finite());
-            flag[w] = can_bad || block_bad;
+            can_bad || block_bad
+        });
+        let tick = TickConditions::of(sample, &self.params, if continuous { dt } else { f64::NAN });
+        let changed = PerWheel::from_fn(|w| speeds[w].finite() != Some(self.previous[w]));
+        for w in Wheel::ALL {
+            flag[w] |= self.check_wheel(w, &speeds, &changed, &tick);
         }
-        // Compare with the median of the four (robust to one bad wheel).
+        self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
+        self.hand_on(sample, flag)
+    }
+
+    /// The checks of one wheel that need its history: stuck, spike, sustained offset.
+    fn check_wheel(
+        &mut self,
+        w: Wheel,
+        speeds: &PerWheel<Signal<f64>>,
+        changed: &PerWheel<bool>,
+        tick: &TickConditions,
+    ) -> bool {
+        let p = self.params;
+        let Some(v) = speeds[w].finite() else {
+            self.offset_since_s[w] = f64::NAN;
+            self.held[w] = 0;
+            return false;
+        };
+        let mut flag = false;
+        if changed[w] || !tick.comparable {
+            self.held[w] = 0;
+        } else if Wheel::ALL.into_iter().any(|o| o != w && changed[o]) {
+            self.held[w] += 1;
+            flag |= self.held[w] >= p.stuck_ticks;
+        }
+        if !tick.comparable {
+            // Below the speed the wheels are compared at (a hairpin, say) the ratio is not
+            // followed: it starts afresh when they are compared again, so the inner and
+            // outer wheels of the curve are not held against a straight.
+            self.offset[w] = f64::NAN;
+            self.offset_since_s[w] = f64::NAN;
+            return flag;
+        }
+        let continuous = !tick.dt_s.is_nan();
+        let deviation = (v / tick.median - 1.0).abs();
+        let jump = (v - self.previous[w]).abs();
+        if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * tick.dt_s
+        {
+            flag = true;
+        }
+        if let Some(other) = speeds[w.mirror_left_right()].finite()
+            && continuous
+        {
+            let ratio = v / other - 1.0;
+            if self.offset[w].is_finite() {
+                let a = (tick.dt_s / 2.0).min(1.0);
+                self.offset[w] += a * (ratio - self.offset[w]);
+            } else {
+                self.offset[w] = ratio;
+            }
+        }
+        flag | self.check_offset(w, tick.steady)
+    }
+
+    /// Whether `wheel`'s smoothed offset from its axle partner has held beyond the limit
+    /// through `offset_hold_s` of steady driving, or lasts on a wheel flagged for it.
+    fn check_offset(&mut self, w: Wheel, steady: bool) -> bool {
+        let p = self.params;
+        let beyond = self.offset[w].abs() > p.max_offset_fraction;
+        // A wheel flagged for its offset stays flagged while the offset lasts.
+        let mut flag = beyond && self.flagged(w);
+        if !steady {
+            // The offset must hold through steady driving without a break (on a winding
+            // road the inner and outer wheels differ by more than 3 %, and the smoothed
+            // ratio carries a curve into the straight after it).
+            self.offset_since_s[w] = f64::NAN;
+            return flag;
+        }
+        if beyond {
+            if self.offset_since_s[w].is_nan() {
+                self.offset_since_s[w] = self.last_time_s;
+            }
+            flag |= self.last_time_s - self.offset_since_s[w] >= p.offset_hold_s;
+        } else {
+            self.offset_since_s[w] = f64::NAN;
+        }
+        flag
+    }
+
+    /// Marks the `flag`ged wheels, and hands on the sample with every flagged wheel's
+    /// speed invalid and its high-rate block removed (`None`: nothing to change).
+    fn hand_on<'a>(
+        &mut self,
+        sample: &VehicleSample<'a>,
+        flag: PerWheel<bool>,
+    ) -> Option<VehicleSample<'a>> {
+        let now = self.last_time_s;
+        self.fault = sample
+            .wheel_speed_radps
+            .iter()
+            .any(|(_, s)| matches!(s, Signal::Invalid));
+        let mut out: Option<VehicleSample<'a>> = None;
+        for w in Wheel::ALL {
+            if flag[w] {
+                self.bad_until_s[w] = now + self.params.recover_after_s;
+            }
+            if self.flagged(w) {
+                self.fault = true;
+                let o = out.get_or_insert(*sample);
+                o.wheel_speed_radps[w] = Signal::Invalid;
+                o.wheel_speed_high_rate[w] = None;
+            }
+        }
+        out
+    }
+}
+
+/// What one tick allows the wheels to be compared in.
+struct TickConditions {
+    /// The time since the previous tick if it follows it closely, s (NaN: not continuous).
+    dt_s: f64,
+    /// The median of the four wheel speeds, rad/s (NaN unless all four are valid).
+    median: f64,
+    /// Fast enough, without slip control: the wheels can be compared.
+    comparable: bool,
+    /// Comparable and steady: no braking, little lateral and longitudinal acceleration.
+    steady: bool,
+}
+
+impl TickConditions {
+    fn of(sample: &VehicleSample<'_>, p: &HealthParams, dt_s: f64) -> Self {
+        // Compared with the median of the four (robust to one bad wheel).
         let mut finite = [0.0; 4];
         let mut n = 0;
-        for (_, s) in speeds.iter() {
+        for (_, s) in sample.wheel_speed_radps.iter() {
             if let Signal::Valid(v) = s
                 && v.is_finite()
                 && let Some(slot) = finite.get_mut(n)
@@ -233,83 +356,12 @@ impl SignalHealth {
                 .yaw_rate_radps
                 .finite()
                 .is_none_or(|r| (r * speed_mps_hint).abs() <= p.steady_accel_mps2);
-        let changed = PerWheel::from_fn(|w| speeds[w].finite() != Some(self.previous[w]));
-        for w in Wheel::ALL {
-            let Some(v) = speeds[w].finite() else {
-                self.offset_since_s[w] = f64::NAN;
-                self.held[w] = 0;
-                continue;
-            };
-            if changed[w] || !comparable {
-                self.held[w] = 0;
-            } else if Wheel::ALL.into_iter().any(|o| o != w && changed[o]) {
-                self.held[w] += 1;
-                if self.held[w] >= p.stuck_ticks {
-                    flag[w] = true;
-                }
-            }
-            if !comparable {
-                // Below the speed the wheels are compared at (a hairpin, say) the ratio is
-                // not followed: it starts afresh when they are compared again, so the
-                // inner and outer wheels of the curve are not held against a straight.
-                self.offset[w] = f64::NAN;
-                self.offset_since_s[w] = f64::NAN;
-                continue;
-            }
-            let deviation = (v / median - 1.0).abs();
-            let jump = (v - self.previous[w]).abs();
-            if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * dt {
-                flag[w] = true;
-            }
-            if let Some(other) = speeds[w.mirror_left_right()].finite()
-                && continuous
-            {
-                let ratio = v / other - 1.0;
-                if self.offset[w].is_finite() {
-                    let a = (dt / 2.0).min(1.0);
-                    self.offset[w] += a * (ratio - self.offset[w]);
-                } else {
-                    self.offset[w] = ratio;
-                }
-            }
-            let beyond = self.offset[w].abs() > p.max_offset_fraction;
-            if beyond && self.flagged(w) {
-                // A wheel flagged for its offset stays flagged while the offset lasts.
-                flag[w] = true;
-            }
-            if !steady {
-                // The offset must hold through steady driving without a break (on a
-                // winding road the inner and outer wheels differ by more than 3 %, and the
-                // smoothed ratio carries a curve into the straight after it).
-                self.offset_since_s[w] = f64::NAN;
-                continue;
-            }
-            if beyond {
-                if self.offset_since_s[w].is_nan() {
-                    self.offset_since_s[w] = now;
-                }
-                if now - self.offset_since_s[w] >= p.offset_hold_s {
-                    flag[w] = true;
-                }
-            } else {
-                self.offset_since_s[w] = f64::NAN;
-            }
+        TickConditions {
+            dt_s,
+            median,
+            comparable,
+            steady,
         }
-        self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
-        self.fault = speeds.iter().any(|(_, s)| matches!(s, Signal::Invalid));
-        let mut out: Option<VehicleSample<'a>> = None;
-        for w in Wheel::ALL {
-            if flag[w] {
-                self.bad_until_s[w] = now + p.recover_after_s;
-            }
-            if self.flagged(w) {
-                self.fault = true;
-                let o = out.get_or_insert(*sample);
-                o.wheel_speed_radps[w] = Signal::Invalid;
-                o.wheel_speed_high_rate[w] = None;
-            }
-        }
-        out
     }
 }
 

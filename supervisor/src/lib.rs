@@ -1,29 +1,35 @@
 //! # itpms-supervisor
 //!
 //! The supervisor of itpms weighs independent detectors by the vehicle context and issues one
-//! fused diagnosis (DOMAIN.md 8, thesis 6.1):
+//! fused diagnosis (DOMAIN.md 8, thesis 6.1). A sample flows one way through its stages, each
+//! a type in its own module, in the order [`Supervisor::update`] calls them:
 //!
-//! 0. the [signal-health monitor](health) takes wheel speeds that cannot be true (a failing
-//!    sensor) off the bus before anything else sees them;
-//! 1. the [context stage](context) estimates speed, steering, accelerations, braking and
-//!    slipping, the road class (from chassis acceleration), load-change events (long stops)
-//!    and the time since reset;
-//! 2. every detector updates on the sample and context; its weight is its operating-zone
-//!    membership times its own quality, and goes into the diagnosis so a person can see why;
-//! 3. a [fusion rule](fusion) (weighted sum by default, k-of-n vote, or Bayesian) folds the
-//!    weighted evidence into a belief per wheel and hypothesis;
-//! 4. decisions: which wheels, what kind (puncture, diffusion, spring, damper, load change,
-//!    malfunction), how large, how sure, since when. The tell-tale latches and stays on over
-//!    ignition cycles (through [`Supervisor::snapshot`]) until [`Supervisor::reset`]; a
-//!    deflation of all four tyres is held for `diffusion_confirm_s` so that load evidence can
-//!    call it a load change; the malfunction indication lights after
+//! 0. [`health`] ([`SignalHealth`]): wheel speeds that cannot be true (a failing sensor) are
+//!    taken off the bus before anything else sees them;
+//! 1. [`context`] ([`ContextEstimator`]): speed, steering, accelerations, braking and
+//!    slipping, the road class (from chassis acceleration or the wheel speeds), load-change
+//!    events (a door opened at a standstill, or a long stop) and the time since reset; beside
+//!    it the bus clock ([`BusClock`]: the tick's time step) and the signals present
+//!    ([`SignalPresence`]);
+//! 2. [`weighting`] ([`Weighting`]): every detector updates on the sample and context; its
+//!    weight is its operating-zone membership times its own quality, and its weighted
+//!    evidence is accumulated per wheel and hypothesis (what it alone would conclude), all of
+//!    it in the diagnosis so a person can see why;
+//! 3. [`fusion`] ([`FusionRule`]: weighted sum by default, k-of-n vote, or Bayesian): the
+//!    weighted evidence becomes one belief per wheel and hypothesis;
+//! 4. [`malfunction`] ([`MalfunctionMonitor`]): the malfunction indication lights after
 //!    `malfunction_after_s` of driving with no healthy detector, after
 //!    `sensor_fault_after_s` with a failing sensor or bus clock, after
-//!    `signal_lost_after_s` without a signal this car gives ([presence]), and at once when
-//!    the stored state was lost ([`Supervisor::restore_or_relearn`]; snapshots survive power loss in
-//!    [`SnapshotSlots`]).
+//!    `signal_lost_after_s` without a signal this car gives, and at once when the stored
+//!    state was lost ([`Supervisor::restore_or_relearn`]; snapshots survive power loss in
+//!    [`SnapshotSlots`]);
+//! 5. [`decision`] ([`Decisions`]): which wheels, what kind (puncture, diffusion, spring,
+//!    damper, load change, malfunction), how large, how sure, since when: the load rule, the
+//!    diffusion confirmation, the tell-tale latch (kept over ignition cycles through
+//!    [`Supervisor::snapshot`] until [`Supervisor::reset`]) and the report.
 //!
-//! The supervisor knows detectors only through [`itpms_core::Detector`].
+//! The supervisor knows detectors only through [`itpms_core::Detector`]; nothing flows back
+//! up but the reset and the snapshot ([`snapshot`]).
 //!
 //! ```
 //! use itpms_core::{Detector, PerWheel, Signal, VehicleSample};
@@ -59,24 +65,26 @@ extern crate alloc;
 extern crate std;
 
 pub mod context;
+pub mod decision;
 pub mod fusion;
 pub mod health;
-pub mod presence;
+pub mod malfunction;
 pub mod snapshot;
 mod supervisor;
+pub mod weighting;
 
 pub use context::{ContextEstimator, ContextParams};
+pub use decision::{DecisionParams, Decisions};
 pub use fusion::{
     Bayesian, BayesianParams, FusionConfig, FusionRule, MajorityVote, MajorityVoteParams,
     PerWheelHypothesis, WeightedSum, WeightedSumParams,
 };
 pub use health::{HealthParams, SignalHealth};
-pub use presence::SignalPresence;
-#[cfg(feature = "std")]
-pub use snapshot::FileSlots;
-#[cfg(feature = "std")]
-pub use snapshot::write_atomically;
+pub use malfunction::{BusClock, MalfunctionMonitor, SignalPresence};
 pub use snapshot::{
     FORMAT_VERSION, MAGIC, OLDEST_FORMAT_VERSION, SlotStorage, SnapshotSlots, Stored,
 };
-pub use supervisor::{DecisionParams, Supervisor, SupervisorParams};
+#[cfg(feature = "std")]
+pub use snapshot::{FileSlots, write_atomically};
+pub use supervisor::{Supervisor, SupervisorParams};
+pub use weighting::Weighting;
