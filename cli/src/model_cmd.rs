@@ -175,7 +175,11 @@ struct KalmanReport {
     k: f64,
     rw: f64,
     rv: f64,
+    /// The error covariance (states xs, xs', xus, xus', xr).
+    #[serde(rename = "P")]
     p: Vec<[f64; 5]>,
+    /// The gain.
+    #[serde(rename = "K")]
     gain: Vec<f64>,
     closed_loop_poles: Vec<[f64; 2]>,
     residual: f64,

@@ -18,7 +18,7 @@ fn rel(got: &[f64], want: &[f64]) -> f64 {
 }
 
 #[test]
-fn agrees_with_scipy_to_1e_6() {
+fn agrees_with_scipy_to_1e_9() {
     let reference: Value = serde_json::from_str(REFERENCE).unwrap();
     for case in reference["cases"].as_array().unwrap() {
         let p = &case["params"];
@@ -48,8 +48,8 @@ fn agrees_with_scipy_to_1e_6() {
         let doc: Value = serde_json::from_slice(&o.stdout).unwrap();
         let flat =
             |v: &Value| -> Vec<f64> { v.as_array().unwrap().iter().flat_map(numbers).collect() };
-        let p_err = rel(&flat(&doc["p"]), &flat(&case["p"]));
-        let k_err = rel(&numbers(&doc["gain"]), &numbers(&case["gain"]));
+        let p_err = rel(&flat(&doc["P"]), &flat(&case["P"]));
+        let k_err = rel(&numbers(&doc["K"]), &numbers(&case["K"]));
         let pole_err = rel(
             &flat(&doc["closed_loop_poles"]),
             &flat(&case["closed_loop_poles"]),
@@ -59,7 +59,7 @@ fn agrees_with_scipy_to_1e_6() {
             "{name}: P {p_err:.1e}, K {k_err:.1e}, poles {pole_err:.1e}, residual {}",
             doc["residual"]
         );
-        assert!(p_err < 1e-6 && k_err < 1e-6 && pole_err < 1e-6, "{name}");
+        assert!(p_err < 1e-9 && k_err < 1e-9 && pole_err < 1e-9, "{name}");
         assert!(doc["residual"].as_f64().unwrap() < 1e-8);
     }
     let o = itpms(&["model", "kalman", "--rw", "-1"]);

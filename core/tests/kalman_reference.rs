@@ -1,6 +1,7 @@
 //! The five-state road-input Kalman filter against scipy's `solve_continuous_are`
-//! (`tests/data/kalman_reference.py` wrote the JSON): the DOMAIN.md case (nominal corner,
-//! k = 10, Rw = 1, Rv = 0.01) and two more.
+//! (`tests/data/kalman_reference.py` wrote the JSON, with the thesis's eq 5.61:
+//! `G = [0 0 0 0 k]^T`): the DOMAIN.md case (nominal corner, k = 10, Rw = 1, Rv = 0.01) and
+//! two more.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use itpms_core::model::QuarterCarParams;
@@ -40,7 +41,7 @@ fn covariance_gain_and_poles_agree_with_scipy() {
         let kf = model
             .steady_kalman(case["rw"].as_f64().unwrap(), case["rv"].as_f64().unwrap())
             .unwrap();
-        let p_want: Vec<f64> = case["p"]
+        let p_want: Vec<f64> = case["P"]
             .as_array()
             .unwrap()
             .iter()
@@ -50,7 +51,7 @@ fn covariance_gain_and_poles_agree_with_scipy() {
             .flat_map(|i| (0..5).map(move |j| (i, j)))
             .map(|(i, j)| kf.p[(i, j)])
             .collect();
-        let gain_err = rel(kf.k.as_slice(), &numbers(&case["gain"]));
+        let gain_err = rel(kf.k.as_slice(), &numbers(&case["K"]));
         let p_err = rel(&p_got, &p_want);
         let mut poles = kf.closed_loop_poles.clone();
         poles.sort_by(|a, b| b.norm().total_cmp(&a.norm()).then(b.im.total_cmp(&a.im)));
@@ -72,7 +73,7 @@ fn covariance_gain_and_poles_agree_with_scipy() {
             kf.residual
         );
         assert!(kf.residual < 1e-8, "{name}: residual {}", kf.residual);
-        assert!(p_err < 1e-6 && gain_err < 1e-6 && pole_err < 1e-6, "{name}");
+        assert!(p_err < 1e-9 && gain_err < 1e-9 && pole_err < 1e-9, "{name}");
         assert!(
             (cond / cond_want - 1.0).abs() < 1e-3,
             "{name}: {cond} vs {cond_want}"

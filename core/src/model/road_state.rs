@@ -1,7 +1,9 @@
 //! The quarter car with the road as a fifth state (thesis 5.5, eqs 5.59-5.65): the road
-//! displacement is first-order filtered white noise, `xr' = -k xr + w`, and the chassis
-//! acceleration is measured; the steady-state Kalman filter of this model estimates the road
-//! and the tyre deflection `xus - xr` from the chassis acceleration alone.
+//! displacement is first-order filtered white noise, `xr' = k (w - xr)` (eq 5.60e, so
+//! `Gamma = [0 0 0 0 k]^T` in eq 5.61a and `Rw` is the intensity of the thesis's `w_n`),
+//! and the chassis acceleration is measured; the steady-state Kalman filter of this model
+//! estimates the road and the tyre deflection `xus - xr` from the chassis acceleration
+//! alone.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -14,14 +16,14 @@ use crate::model::QuarterCar;
 pub struct RoadStateModel {
     /// System matrix (5 x 5).
     pub a: DMatrix<f64>,
-    /// Process-noise input (the road's white noise), 5 x 1.
+    /// Process-noise input (the road's white noise `w_n`), 5 x 1: `[0 0 0 0 k]^T`.
     pub gamma: DVector<f64>,
     /// Chassis-acceleration output row, 1 x 5.
     pub c: DMatrix<f64>,
 }
 
 impl QuarterCar {
-    /// The five-state model with road pole `-k` (rad/s, > 0).
+    /// The five-state model with road pole `-k` (rad/s, > 0): `xr' = k (w_n - xr)`.
     ///
     /// ```
     /// use itpms_core::model::QuarterCarParams;
@@ -43,7 +45,7 @@ impl QuarterCar {
         }
         let mut gamma = DVector::<f64>::zeros(5);
         if let Some(x) = gamma.get_mut(4) {
-            *x = 1.0;
+            *x = k;
         }
         let mut c = DMatrix::<f64>::zeros(1, 5);
         c.view_mut((0, 0), (1, 4)).copy_from(&ss.c_chassis_accel);
@@ -52,8 +54,9 @@ impl QuarterCar {
 }
 
 impl RoadStateModel {
-    /// The steady-state Kalman filter with road-noise intensity `rw` and measurement-noise
-    /// intensity `rv`.
+    /// The steady-state Kalman filter with road-noise intensity `rw` (of `w_n`: the
+    /// process noise enters as `Gamma rw Gamma^T = k^2 rw`) and measurement-noise intensity
+    /// `rv`.
     pub fn steady_kalman(&self, rw: f64, rv: f64) -> Result<SteadyKalman, Error> {
         steady_kalman(&self.a, &self.gamma, &self.c, rw, rv)
     }

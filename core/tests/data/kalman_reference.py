@@ -1,11 +1,13 @@
 """Independent reference for the five-state road-input Kalman filter (thesis 5.5).
 
-Builds the quarter car with the road as a fifth state (xr' = -k xr + w) in numpy, solves the
+Builds the quarter car with the road as a fifth state in numpy, as thesis eq 5.60e and 5.61
+write it: xr' = k (w - xr), so G = [0 0 0 0 k]^T and Rw is the intensity of w. Solves the
 filter Riccati equation with scipy.linalg.solve_continuous_are, and writes P, K and the poles
 of A - K C for the DOMAIN.md case (nominal corner, k = 10, Rw = 1, Rv = 0.01) and two more.
-Run: python3 kalman_reference.py > kalman_reference.json
+Run: bash scripts/references.sh core/tests/data/kalman_reference.py
 """
 import json
+import pathlib
 
 import numpy as np
 from scipy.linalg import solve_continuous_are
@@ -18,7 +20,7 @@ def model(ms, mus, ks, bs, kt, k):
     a[2, 3] = 1.0
     a[3] = [ks / mus, bs / mus, -(ks + kt) / mus, -bs / mus, kt / mus]
     a[4, 4] = -k
-    gamma = np.array([[0.0], [0.0], [0.0], [0.0], [1.0]])
+    gamma = np.array([[0.0], [0.0], [0.0], [0.0], [k]])
     c = np.array([[-ks / ms, -bs / ms, ks / ms, bs / ms, 0.0]])
     return a, gamma, c
 
@@ -40,9 +42,11 @@ for name, (ms, mus, ks, bs, kt), k, rw, rv in [
         "name": name,
         "params": {"ms_kg": ms, "mus_kg": mus, "ks_n_per_m": ks, "bs_ns_per_m": bs, "kt_n_per_m": kt},
         "k": k, "rw": rw, "rv": rv,
-        "p": p.tolist(),
-        "gain": kg[:, 0].tolist(),
+        "P": p.tolist(),
+        "K": kg[:, 0].tolist(),
         "closed_loop_poles": [[z.real, z.imag] for z in poles],
         "observability_condition": float(np.linalg.cond(obs)),
     })
-print(json.dumps({"tool": "scipy.linalg.solve_continuous_are", "cases": cases}, indent=1))
+out = {"tool": "scipy.linalg.solve_continuous_are", "cases": cases}
+path = pathlib.Path(__file__).with_name("kalman_reference.json")
+path.write_text(json.dumps(out, indent=1) + "\n")

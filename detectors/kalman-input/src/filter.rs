@@ -17,7 +17,9 @@ pub struct FilterParams {
     pub corner: QuarterCarParams,
     /// Pole of the road state, rad/s.
     pub road_pole_radps: f64,
-    /// Intensity of the road state's white noise, m^2/s.
+    /// Intensity `Rw` of the white noise `w_n` the road state follows, `xr' = k (w_n - xr)`
+    /// (thesis eq 5.60e), m^2 s. The default, 0.01 at `k` = 10 rad/s, puts `k^2 Rw` = 1 on
+    /// the road state: the filter the detector's figures were measured with.
     pub road_noise: f64,
     /// Intensity of the measurement noise, (m/s^2)^2 s.
     pub measurement_noise: f64,
@@ -28,7 +30,7 @@ impl Default for FilterParams {
         FilterParams {
             corner: QuarterCarParams::default(),
             road_pole_radps: 10.0,
-            road_noise: 1.0,
+            road_noise: 0.01,
             measurement_noise: 0.01,
         }
     }

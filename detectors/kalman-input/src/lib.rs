@@ -12,7 +12,7 @@
 //!
 //! ```
 //! use itpms_kalman_input::{FilterParams, RoadKalman};
-//! // The DOMAIN.md case: k = 10 rad/s, Rw = 1, Rv = 0.01.
+//! // k = 10 rad/s, Rw = 0.01 (k^2 Rw = 1 on the road state), Rv = 0.01.
 //! let mut f = RoadKalman::new(&FilterParams::default(), 500.0)?;
 //! assert!(f.riccati_residual() < 1e-8);
 //! let out = f.step(0.0);
