@@ -6,11 +6,156 @@ use std::collections::HashMap;
 use std::path::Path;
 
 use can_dbc::{
-    ByteOrder as DbcByteOrder, Dbc, MessageId, MultiplexIndicator, NumericValue,
+    ByteOrder as DbcByteOrder, Dbc, DbcError, MessageId, MultiplexIndicator, NumericValue,
     SignalExtendedValueType, ValueType,
 };
 
 use crate::error::CanError;
+
+/// The syntax error of a DBC text that did not parse: where the grammar got furthest, what
+/// it expected there and in which statement, and what stood there instead. Parsed again with
+/// pest's error detail on, which tracks the attempts (off again afterwards: the switch is
+/// global, and costs time on every parse).
+fn syntax_error(text: &str) -> Option<CanError> {
+    pest::set_error_detail(true);
+    let again = Dbc::try_from(text);
+    pest::set_error_detail(false);
+    let Err(DbcError::Pest(e)) = again else {
+        return None;
+    };
+    let attempts = e.parse_attempts()?;
+    let mut at = attempts.max_position.min(text.len());
+    // pest does not export the attempt's type: its debug form is `Rule(name)` or `Token`.
+    let rule = attempts.call_stacks().into_iter().next().and_then(|s| {
+        let d = format!("{:?}", s.deepest);
+        d.strip_prefix("Rule(")
+            .and_then(|r| r.strip_suffix(')'))
+            .map(String::from)
+    });
+    let expected: Vec<String> = attempts
+        .expected_tokens()
+        .iter()
+        .map(ToString::to_string)
+        // Spaces and comments may stand anywhere: not worth naming.
+        .filter(|t| ![" ", "\t", "//"].contains(&t.as_str()))
+        .map(|t| match t.as_str() {
+            "\r\n" | "\n" | "\r" => "the end of the line".into(),
+            "0..9" => "a digit".into(),
+            _ => format!("\"{t}\""),
+        })
+        .fold(Vec::new(), |mut v, t| {
+            if !v.contains(&t) {
+                v.push(t);
+            }
+            v
+        });
+    // Between statements every keyword may follow: name the usual ones.
+    let expected = if expected.iter().any(|t| t == "\"BO_\"") && expected.len() > 6 {
+        vec!["a statement such as BO_, SG_, CM_, BA_ or VAL_".to_string()]
+    } else {
+        expected
+    };
+    let mut message = match rule.as_deref() {
+        // Inside a quoted string that runs to the end: point at where it opened.
+        Some("string") => {
+            at = text.get(..at)?.rfind('"')?;
+            "a quoted string that is never closed".to_string()
+        }
+        Some(r) => match (field_name(r), one_of(&expected)) {
+            (Some(f), Some(t)) => format!("expected {f} ({t})"),
+            (Some(f), None) => format!("expected {f}"),
+            (None, Some(t)) => format!("expected {t}"),
+            (None, None) => format!("expected {}", r.replace('_', " ")),
+        },
+        None => format!("expected {}", one_of(&expected)?),
+    };
+    let before = text.get(..at)?;
+    let line_start = before.rfind('\n').map_or(0, |i| i + 1);
+    let line = before.matches('\n').count() + 1;
+    let column = before.get(line_start..).map_or(0, |l| l.chars().count()) + 1;
+    let this_line = text.get(line_start..)?.lines().next().unwrap_or("");
+    if let Some(s) = this_line.split_whitespace().next().and_then(statement) {
+        message = format!("{message} in {s}");
+    }
+    let rest = text.get(at..).unwrap_or("");
+    let found: String = rest.lines().next().unwrap_or("").chars().take(24).collect();
+    let found = if rest.is_empty() {
+        "the end of the file".into()
+    } else if found.trim().is_empty() {
+        "the end of the line".into()
+    } else {
+        format!("\"{}\"", found.trim_end())
+    };
+    Some(CanError::DbcSyntax {
+        file: None,
+        line,
+        column,
+        message: format!("{message}, found {found}"),
+    })
+}
+
+/// `"a"`, `"a" or "b"`, `"a", "b" or "c"` (`None` for none).
+fn one_of(items: &[String]) -> Option<String> {
+    match items {
+        [] => None,
+        [one] => Some(one.clone()),
+        [init @ .., last] => Some(format!("{} or {last}", init.join(", "))),
+    }
+}
+
+/// What a field rule of the DBC grammar holds.
+fn field_name(rule: &str) -> Option<&'static str> {
+    Some(match rule {
+        "message_id" => "the message identifier",
+        "message_name" => "the message name",
+        "message_size" => "the message length in bytes",
+        "transmitter" => "the transmitter",
+        "signal_name" | "signal_nl_ident" => "the signal name",
+        "multiplexer_indicator" => "the multiplexer indicator",
+        "start_bit" => "the start bit",
+        "signal_size" => "the signal length in bits",
+        "factor" => "the factor",
+        "offset" => "the offset",
+        "min_max" => "the range [minimum|maximum]",
+        "minimum" => "the minimum",
+        "maximum" => "the maximum",
+        "unit" => "the unit",
+        "quoted_str" | "attribute_name" => "a quoted string",
+        "int" | "uint" | "number" | "multiplexer_id" => "a number",
+        "ident" | "ident_ext" | "node_name" | "env_var_name" | "table_name" | "group_name" => {
+            "a name"
+        }
+        _ => return None,
+    })
+}
+
+/// The statement a line of the DBC file opens with its keyword.
+fn statement(keyword: &str) -> Option<&'static str> {
+    Some(match keyword {
+        "VERSION" => "the version (VERSION)",
+        "NS_" => "the new symbols (NS_)",
+        "BS_:" | "BS_" => "the bit timing (BS_)",
+        "BU_:" | "BU_" => "the nodes (BU_)",
+        "BO_" => "a message (BO_)",
+        "SG_" => "a signal (SG_)",
+        "CM_" => "a comment (CM_)",
+        "BA_DEF_" => "an attribute definition (BA_DEF_)",
+        "BA_" => "an attribute value (BA_)",
+        "VAL_" => "a value description (VAL_)",
+        "VAL_TABLE_" => "a value table (VAL_TABLE_)",
+        "SIG_GROUP_" => "a signal group (SIG_GROUP_)",
+        "SIG_VALTYPE_" => "a signal value type (SIG_VALTYPE_)",
+        "BO_TX_BU_" => "a message's transmitters (BO_TX_BU_)",
+        "BA_DEF_REL_" => "a relation attribute definition (BA_DEF_REL_)",
+        "BA_REL_" => "a relation attribute value (BA_REL_)",
+        "BA_DEF_DEF_REL_" => "a relation attribute default (BA_DEF_DEF_REL_)",
+        "BA_DEF_DEF_" => "an attribute default (BA_DEF_DEF_)",
+        "SG_MUL_VAL_" => "an extended multiplexing (SG_MUL_VAL_)",
+        "EV_" => "an environment variable (EV_)",
+        "ENVVAR_DATA_" => "environment variable data (ENVVAR_DATA_)",
+        _ => return None,
+    })
+}
 
 /// Byte order of a signal.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -113,7 +258,10 @@ fn numeric(v: &NumericValue) -> f64 {
 impl Database {
     /// Parses DBC text; an error names what could not be parsed.
     pub fn parse(text: &str) -> Result<Self, CanError> {
-        let dbc = Dbc::try_from(text).map_err(|e| CanError::Dbc(format!("{e:?}")))?;
+        let dbc = Dbc::try_from(text).map_err(|e| match e {
+            DbcError::Pest(_) => syntax_error(text).unwrap_or_else(|| CanError::Dbc(e.to_string())),
+            other => CanError::Dbc(other.to_string()),
+        })?;
         let mut messages = Vec::with_capacity(dbc.messages.len());
         for m in &dbc.messages {
             let (id, extended) = match m.id {
@@ -193,6 +341,17 @@ impl Database {
         };
         Self::parse(&text).map_err(|e| match e {
             CanError::Dbc(m) => CanError::Dbc(format!("{}: {m}", path.display())),
+            CanError::DbcSyntax {
+                line,
+                column,
+                message,
+                ..
+            } => CanError::DbcSyntax {
+                file: Some(path.display().to_string()),
+                line,
+                column,
+                message,
+            },
             other => other,
         })
     }
@@ -219,5 +378,69 @@ impl Database {
             .iter()
             .enumerate()
             .find(|(_, m)| m.name == name)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used, clippy::panic)]
+
+    use super::*;
+
+    const HEAD: &str = "VERSION \"\"\n\nBO_ 100 MSG: 8 Vector__XXX\n SG_ SIG : 0|8@1+ (1,0) [0|255] \"\" Vector__XXX\n";
+
+    /// The error of `HEAD` followed by `line` (line 5), as displayed.
+    fn error_of(line: &str) -> (usize, usize, String) {
+        match Database::parse(&format!("{HEAD}{line}\n")) {
+            Err(CanError::DbcSyntax {
+                file: None,
+                line,
+                column,
+                message,
+            }) => (line, column, message),
+            other => panic!("not a syntax error: {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_syntax_error_names_line_column_what_was_expected_and_what_was_found() {
+        assert_eq!(
+            error_of("BO_ 200 BROKEN 8 Vector__XXX"),
+            (
+                5,
+                16,
+                "expected \":\" in a message (BO_), found \"8 Vector__XXX\"".into()
+            )
+        );
+        let (line, column, message) =
+            error_of(" SG_ SIG2 : x|8@1+ (1,0) [0|255] \"\" Vector__XXX");
+        assert_eq!((line, column), (5, 13));
+        assert!(
+            message.starts_with("expected the start bit (\"+\", \"-\" or a digit) in a signal (SG_), found \"x|8@1+"),
+            "{message}"
+        );
+        // An unterminated string points at its opening quote.
+        let (line, column, message) = error_of("CM_ SG_ 100 SIG \"never closed;");
+        assert_eq!((line, column), (5, 17));
+        assert!(message.starts_with("a quoted string that is never closed in a comment (CM_)"));
+        let (_, column, message) = error_of("garbage here");
+        assert_eq!(column, 1);
+        assert!(message.starts_with("expected a statement such as BO_"), "{message}");
+    }
+
+    #[test]
+    fn a_syntax_error_in_a_file_names_the_file_in_one_line() {
+        let path = std::env::temp_dir().join(format!("itpms-bad-{}.dbc", std::process::id()));
+        std::fs::write(&path, format!("{HEAD}BO_ 200 BROKEN 8 Vector__XXX\n")).unwrap();
+        let e = Database::from_file(&path).unwrap_err().to_string();
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(
+            e,
+            format!(
+                "DBC: {}:5:16: expected \":\" in a message (BO_), found \"8 Vector__XXX\"",
+                path.display()
+            )
+        );
+        assert_eq!(e.lines().count(), 1);
     }
 }

@@ -11,9 +11,22 @@ pub enum CanError {
         /// The system's message.
         message: String,
     },
-    /// The DBC file could not be parsed or has a signal that cannot be decoded.
+    /// The DBC file has a signal that cannot be decoded, or could not be parsed for a reason
+    /// other than its syntax.
     #[error("DBC: {0}")]
     Dbc(String),
+    /// The DBC file's syntax is wrong at a line and column.
+    #[error("DBC: {}{line}:{column}: {message}", file_prefix(.file))]
+    DbcSyntax {
+        /// The file, when parsed from one.
+        file: Option<String>,
+        /// Line, from 1.
+        line: usize,
+        /// Column (characters), from 1.
+        column: usize,
+        /// What was expected there, and what was found.
+        message: String,
+    },
     /// The signal map is wrong.
     #[error("signal map: {field}: {message}")]
     Map {
@@ -30,4 +43,8 @@ pub enum CanError {
         /// What is wrong.
         message: String,
     },
+}
+
+fn file_prefix(file: &Option<String>) -> String {
+    file.as_ref().map(|f| format!("{f}:")).unwrap_or_default()
 }

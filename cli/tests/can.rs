@@ -122,6 +122,30 @@ fn malformed_lines_are_reported_or_fatal() {
     assert!(String::from_utf8(out.stderr).unwrap().contains("--dbc"));
 }
 
+/// A DBC with a syntax error: one line naming the file, line and column and what was
+/// expected (not the parser's debug structure).
+#[test]
+fn a_dbc_syntax_error_is_one_line_naming_file_line_and_column() {
+    let dbc = temp("broken.dbc");
+    std::fs::write(
+        &dbc,
+        "VERSION \"\"\n\nBO_ 170 WHEEL_SPEEDS: 8 XXX\n SG_ WHEEL_SPEED_FR : 7|16@0+ (0.01,-67.67) [0|250] \"kph\" XXX\n SG_ WHEEL_SPEED_FL : 23|16@0+ (0.01,-67.67) [0 250] \"kph\" XXX\n",
+    )
+    .unwrap();
+    let log = temp("broken.log");
+    std::fs::write(&log, "(0.00) can0 0AA#0000000000000000\n").unwrap();
+    let out = itpms(&["decode", s(&log), "--dbc", s(&dbc)]);
+    assert!(!out.status.success());
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "error: DBC: {}:5:49: expected the range [minimum|maximum] (\"|\") in a signal (SG_), found \"250] \"kph\" XXX\"",
+            s(&dbc)
+        )
+    );
+}
+
 /// Acceptance: the simulated UN R141 puncture drive (20 % on the front left in the stop after
 /// the 20 min warm soak) written as a candump log through the simulator's DBC and map, and
 /// replayed: the lamp lights on the front left within the limit (10 min of driving after the
