@@ -23,11 +23,12 @@ pub enum ModelCommand {
     Discretise(DiscretiseArgs),
     /// The steady-state Kalman filter of the quarter car with the road as a fifth state.
     ///
-    /// The road is first-order filtered white noise, `xr' = -k xr + w` (`--k`, rad/s), `w` of
-    /// intensity `--rw`; the chassis acceleration is measured with noise of intensity `--rv`.
-    /// Prints the error covariance `p` (5x5, states xs, xs', xus, xus', xr), the gain `k`
-    /// (5), the `closed_loop_poles` of `A - K C` (`[re, im]`, rad/s), the Riccati
-    /// `residual` (relative) and the `observability_condition` of the pair.
+    /// The road is first-order filtered white noise as thesis eq 5.60e writes it,
+    /// `xr' = k (w - xr)` (`--k`, rad/s), `w` of intensity `--rw` (the thesis's Rw); the
+    /// chassis acceleration is measured with noise of intensity `--rv`. Prints the error
+    /// covariance `P` (5x5, states xs, xs', xus, xus', xr), the gain `K` (5), the
+    /// `closed_loop_poles` of `A - K C` (`[re, im]`, rad/s), the Riccati `residual`
+    /// (relative) and the `observability_condition` of the pair.
     Kalman(KalmanArgs),
 }
 
@@ -42,7 +43,7 @@ pub struct KalmanArgs {
         allow_negative_numbers = true
     )]
     pub k: f64,
-    /// Road white-noise intensity.
+    /// Intensity of the white noise `w` the road follows (thesis Rw).
     #[arg(
         long,
         value_name = "X",
