@@ -412,11 +412,12 @@ mod tests {
                 "expected \":\" in a message (BO_), found \"8 Vector__XXX\"".into()
             )
         );
-        let (line, column, message) =
-            error_of(" SG_ SIG2 : x|8@1+ (1,0) [0|255] \"\" Vector__XXX");
+        let (line, column, message) = error_of(" SG_ SIG2 : x|8@1+ (1,0) [0|255] \"\" Vector__XXX");
         assert_eq!((line, column), (5, 13));
         assert!(
-            message.starts_with("expected the start bit (\"+\", \"-\" or a digit) in a signal (SG_), found \"x|8@1+"),
+            message.starts_with(
+                "expected the start bit (\"+\", \"-\" or a digit) in a signal (SG_), found \"x|8@1+"
+            ),
             "{message}"
         );
         // An unterminated string points at its opening quote.
@@ -425,7 +426,10 @@ mod tests {
         assert!(message.starts_with("a quoted string that is never closed in a comment (CM_)"));
         let (_, column, message) = error_of("garbage here");
         assert_eq!(column, 1);
-        assert!(message.starts_with("expected a statement such as BO_"), "{message}");
+        assert!(
+            message.starts_with("expected a statement such as BO_"),
+            "{message}"
+        );
     }
 
     #[test]
