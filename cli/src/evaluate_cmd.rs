@@ -8,7 +8,7 @@ use itpms_core::{FaultKind, Hypothesis, Wheel, WheelSet};
 use itpms_detectors::{Config, Registry};
 use itpms_sim::harness::{fault_free_hours, par_map};
 use itpms_sim::procedure::{DEFLATION_STOP_S, WARM_SOAK_S, deflation_faults};
-use itpms_sim::{Cycle, SimConfig, VehicleParams};
+use itpms_sim::{Cycle, SimConfig, VehicleDescription};
 use itpms_supervisor::{FusionConfig, PerWheelHypothesis};
 use serde::Serialize;
 
@@ -102,7 +102,11 @@ struct Scenario {
 /// Driving time allowed after the fault for a detection, s.
 const LIMIT_S: f64 = 3600.0;
 
-fn scenarios(suite: Suite, seeds: u64, vehicle: &VehicleParams) -> Result<Vec<Scenario>, String> {
+fn scenarios(
+    suite: Suite,
+    seeds: u64,
+    vehicle: &VehicleDescription,
+) -> Result<Vec<Scenario>, String> {
     let (percents, seeds): (&[f64], u64) = match suite {
         Suite::Quick => (&[20.0], 1),
         Suite::Full | Suite::Soak => (&[15.0, 20.0, 25.0], seeds.max(1)),
@@ -421,8 +425,8 @@ fn print_figures(title: &str, rows: &[Figures]) {
 /// Runs `itpms evaluate`.
 pub fn run(args: EvaluateArgs) -> Result<(), String> {
     let vehicle = match &args.vehicle {
-        Some(p) => VehicleParams::from_file(p).map_err(|e| e.to_string())?,
-        None => VehicleParams::default(),
+        Some(p) => itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
+        None => VehicleDescription::default(),
     };
     let mut config = match &args.config {
         Some(p) => Config::from_file(p).map_err(|e| e.to_string())?,

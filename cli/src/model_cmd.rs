@@ -134,16 +134,14 @@ impl QuarterCarFlags {
             kt_n_per_m: self.kt,
         };
         params.check().map_err(|e| {
-            let flag = match &e {
-                itpms_core::Error::InvalidParameter { name, .. } => match *name {
-                    "ms_kg" => "--ms",
-                    "mus_kg" => "--mus",
-                    "ks_n_per_m" => "--ks",
-                    "bs_ns_per_m" => "--bs",
-                    "kt_n_per_m" => "--kt",
-                    _ => "quarter-car parameters",
-                },
-                _ => return e.to_string(),
+            let flag = match e.parameter() {
+                Some("ms_kg") => "--ms",
+                Some("mus_kg") => "--mus",
+                Some("ks_n_per_m") => "--ks",
+                Some("bs_ns_per_m") => "--bs",
+                Some("kt_n_per_m") => "--kt",
+                Some(_) => "quarter-car parameters",
+                None => return e.to_string(),
             };
             format!("{flag}: {e}")
         })
@@ -189,18 +187,11 @@ struct KalmanReport {
 
 fn kalman(args: KalmanArgs) -> Result<(), String> {
     let car = args.params.check()?;
-    let flag = |e: itpms_core::Error| match e {
-        itpms_core::Error::InvalidParameter {
-            name: "road_pole_k",
-            ..
-        } => format!("--k: {e}"),
-        itpms_core::Error::InvalidParameter {
-            name: "kalman_rw", ..
-        } => format!("--rw: {e}"),
-        itpms_core::Error::InvalidParameter {
-            name: "kalman_rv", ..
-        } => format!("--rv: {e}"),
-        other => other.to_string(),
+    let flag = |e: itpms_core::Error| match e.parameter() {
+        Some("road_pole_k") => format!("--k: {e}"),
+        Some("kalman_rw") => format!("--rw: {e}"),
+        Some("kalman_rv") => format!("--rv: {e}"),
+        _ => e.to_string(),
     };
     let model = car.road_state_model(args.k).map_err(flag)?;
     let kf = model.steady_kalman(args.rw, args.rv).map_err(flag)?;
@@ -269,10 +260,12 @@ fn discretise(args: DiscretiseArgs) -> Result<(), String> {
         MethodArg::Tustin => Discretisation::Tustin,
         MethodArg::Matched => Discretisation::Matched,
     };
-    let tf = car.discretise(method, args.ts).map_err(|e| match e {
-        itpms_core::Error::InvalidParameter { name: "ts_s", .. } => format!("--ts: {e}"),
-        other => other.to_string(),
-    })?;
+    let tf = car
+        .discretise(method, args.ts)
+        .map_err(|e| match e.parameter() {
+            Some("ts_s") => format!("--ts: {e}"),
+            _ => e.to_string(),
+        })?;
     let report = DiscreteReport {
         parameters: *car.params(),
         method,

@@ -8,7 +8,7 @@ use itpms_core::{Hypothesis, PerWheel, Wheel, WheelSet};
 use itpms_detectors::{Config, Registry};
 
 use crate::drive::drive;
-use itpms_sim::VehicleParams;
+use itpms_sim::VehicleDescription;
 use itpms_sim::procedure::{RegulationTest, Standard, fmvss138, r141};
 use serde::Serialize;
 
@@ -177,7 +177,7 @@ pub fn run_test(test: &RegulationTest, config: &Config) -> Result<TestResult, St
 
 /// Runs every R141 and FMVSS 138 test on `vehicle` with `config`, in parallel.
 pub fn run_all(
-    vehicle: &VehicleParams,
+    vehicle: &VehicleDescription,
     config: &Config,
     seed: u64,
 ) -> Result<Vec<TestResult>, String> {
@@ -199,10 +199,10 @@ fn load_config(path: Option<&Path>) -> Result<Config, String> {
 pub fn run(args: RegulationArgs) -> Result<(), String> {
     let (vehicle, name) = match &args.vehicle {
         Some(p) => (
-            VehicleParams::from_file(p).map_err(|e| e.to_string())?,
+            itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
             p.display().to_string(),
         ),
-        None => (VehicleParams::default(), "default".to_string()),
+        None => (VehicleDescription::default(), "default".to_string()),
     };
     let config = load_config(args.config.as_deref())?;
     // Fail on a bad configuration before simulating anything.

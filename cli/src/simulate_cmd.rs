@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::Args;
 use itpms_core::{RoadClass, VehicleSample, Wheel};
-use itpms_sim::{Cycle, Fault, SimConfig, Simulator, VehicleParams};
+use itpms_sim::{Cycle, Fault, SimConfig, Simulator, VehicleDescription};
 
 /// Arguments of `itpms simulate`.
 #[derive(Debug, Args)]
@@ -106,7 +106,7 @@ const CANDUMP_EPOCH_S: f64 = 1_767_225_600.0;
 /// Runs `itpms simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), String> {
     if args.vehicle_template {
-        print!("{}", VehicleParams::default_toml());
+        print!("{}", itpms_sim::vehicle::default_toml());
         return Ok(());
     }
     let cycle: Cycle = args
@@ -117,8 +117,8 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         .map_err(|e: itpms_sim::SimError| e.to_string())?;
     let duration_s = args.duration_s.unwrap_or_default();
     let vehicle = match &args.vehicle {
-        Some(path) => VehicleParams::from_file(path).map_err(|e| e.to_string())?,
-        None => VehicleParams::default(),
+        Some(path) => itpms_sim::vehicle::from_file(path).map_err(|e| e.to_string())?,
+        None => VehicleDescription::default(),
     };
     let faults = args
         .faults

@@ -6,7 +6,7 @@ use std::path::Path;
 use indicatif::{ProgressBar, ProgressStyle};
 use itpms_core::FaultKind;
 use itpms_detectors::Config;
-use itpms_sim::VehicleParams;
+use itpms_sim::VehicleDescription;
 use itpms_sim::harness::{par_map, soak_hours};
 use serde::Serialize;
 
@@ -84,7 +84,7 @@ fn soak_run(config: &Config, label: &str, run: itpms_sim::SimConfig) -> Result<S
 /// Runs the soak over `hours` of fault-free driving and prints its figures.
 pub fn run(
     config: &Config,
-    vehicle: &VehicleParams,
+    vehicle: &VehicleDescription,
     hours: f64,
     json: Option<&Path>,
 ) -> Result<(), String> {

@@ -8,13 +8,13 @@ mod common;
 use common::{itpms, numbers, temp};
 use itpms_core::RoadClass;
 use itpms_core::model::{COEFFICIENT_NAMES, Coefficients};
-use itpms_sim::{Cycle, SimConfig, Simulator, VehicleParams};
+use itpms_sim::{Cycle, SimConfig, Simulator, VehicleDescription};
 
 const SEED: u64 = 4;
 const DURATION_S: f64 = 600.0;
 
 /// The front-left corner's true coefficients, averaged over the drive (the tyre warms up).
-fn true_coefficients(vehicle: VehicleParams) -> [f64; 6] {
+fn true_coefficients(vehicle: VehicleDescription) -> [f64; 6] {
     let mut cfg = SimConfig::new(Cycle::Rural, DURATION_S, SEED);
     cfg.vehicle = vehicle;
     cfg.vehicle.sensors.road_preview = true;
@@ -55,7 +55,7 @@ fn identifies_a_simulated_class_c_drive_within_2_percent() {
         ticks.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let vehicle = VehicleParams::from_file(&vehicle_file).unwrap();
+    let vehicle = itpms_sim::vehicle::from_file(&vehicle_file).unwrap();
     let truth = true_coefficients(vehicle);
     let mut rt2 = Vec::new();
     for method in ["ls", "iv"] {

@@ -34,6 +34,18 @@ pub enum Error {
         /// Why it was rejected.
         reason: &'static str,
     },
+    /// A parameter lies outside its range.
+    #[error("invalid parameter `{name}` = {value}: must lie in [{min}, {max}]")]
+    OutOfRange {
+        /// The parameter's name as it appears in configuration.
+        name: &'static str,
+        /// The rejected value.
+        value: f64,
+        /// The least value allowed.
+        min: f64,
+        /// The largest value allowed.
+        max: f64,
+    },
     /// A set of parameters is individually valid but together gives an unusable model.
     #[error("invalid {model} parameters: {reason}")]
     InvalidModel {
@@ -74,12 +86,21 @@ impl Error {
     /// The portable kind of this error.
     pub fn kind(&self) -> ErrorKind {
         match self {
-            Error::InvalidParameter { .. } | Error::InvalidModel { .. } => {
-                ErrorKind::InvalidParameter
-            }
+            Error::InvalidParameter { .. }
+            | Error::OutOfRange { .. }
+            | Error::InvalidModel { .. } => ErrorKind::InvalidParameter,
             Error::Parse { .. } => ErrorKind::Parse,
             Error::Snapshot { .. } => ErrorKind::Snapshot,
             Error::Numerical { .. } => ErrorKind::Numerical,
+        }
+    }
+
+    /// The parameter an [`InvalidParameter`](Error::InvalidParameter) or
+    /// [`OutOfRange`](Error::OutOfRange) error names.
+    pub fn parameter(&self) -> Option<&'static str> {
+        match self {
+            Error::InvalidParameter { name, .. } | Error::OutOfRange { name, .. } => Some(name),
+            _ => None,
         }
     }
 
@@ -110,10 +131,11 @@ impl Error {
         if value.is_finite() && value >= lo && value <= hi {
             Ok(value)
         } else {
-            Err(Error::InvalidParameter {
+            Err(Error::OutOfRange {
                 name,
                 value,
-                reason: "must be a finite number inside its documented range",
+                min: lo,
+                max: hi,
             })
         }
     }

@@ -20,8 +20,12 @@
 //!   [`Unavailable`] reason);
 //! - the fused [`Diagnosis`] with its [`Finding`] of a [`FaultKind`] and each detector's
 //!   [`Contribution`];
+//! - the car, described once: the [`VehicleDescription`] (masses and weight split, geometry,
+//!   the [`DrivenAxle`], [`TyreDescription`]s with their [`TyreSize`] and
+//!   [`TyreConstruction`], the [`SensorFit`]), with what is derived from it (the
+//!   [`VehicleGeometry`], the [`RoadLoad`], each axle's corner and tyre model);
 //! - errors with a portable [`ErrorKind`]; the [`StateWriter`] and [`StateReader`] of a
-//!   detector's snapshot; the [`VehicleGeometry`] and [`DrivenAxle`].
+//!   detector's snapshot.
 //!
 //! ## The toolbox (modules)
 //!
@@ -77,6 +81,7 @@ mod geometry;
 mod sample;
 mod signal;
 mod state;
+mod vehicle;
 mod wheel;
 mod zone;
 
@@ -89,6 +94,10 @@ pub use geometry::{DrivenAxle, VehicleGeometry};
 pub use sample::{Block, Gear, ToothTimes, VehicleSample};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};
+pub use vehicle::{
+    AxleDescription, RoadLoad, SensorFit, TorsionDescription, TyreConstruction, TyreDescription,
+    TyreSize, VehicleDescription,
+};
 pub use wheel::{Axle, Pattern, PerWheel, Side, Wheel, WheelSet};
 pub use zone::{OperatingZone, Trapezoid};
 

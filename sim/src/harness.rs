@@ -262,7 +262,7 @@ pub mod road_input {
     /// The air loss that takes `stiffness_loss` of a tyre's vertical stiffness: with
     /// `kt = kt_ref (c + (1 - c) p / p_ref)`, `p` must fall by `stiffness_loss / (1 - c)`.
     pub fn air_loss_for_stiffness_loss(cfg: &SimConfig, stiffness_loss: f64) -> f64 {
-        stiffness_loss / (1.0 - cfg.vehicle.tyre.carcass_fraction)
+        stiffness_loss / (1.0 - cfg.vehicle.tyre(itpms_core::Axle::Front).carcass_fraction)
     }
 
     /// Run `i` of the tyre-stiffness suite and the wheel that loses stiffness.

@@ -35,19 +35,22 @@ mod rng;
 mod road;
 mod sim;
 mod tyre_wheel;
-mod vehicle;
+pub mod vehicle;
 
 pub mod spectrum;
 
 pub use corner::DiscreteCorner;
 pub use cycle::{Cycle, Driver, Route, Segment};
 pub use faults::{ClockMode, Fault, FaultKind, LoadPlace, SensorId, SensorMode};
+pub use itpms_core::{
+    AxleDescription, DrivenAxle, SensorFit, TorsionDescription, TyreConstruction, TyreDescription,
+    TyreSize, VehicleDescription,
+};
 pub use recording::Recording;
 pub use rng::Stream;
 pub use road::{Feature, GRID_STEP_M, Road, Surface, TrackPair};
 pub use sim::{STEP_S, SimConfig, Simulator, Tick, Truth};
 pub use tyre_wheel::WheelRotation;
-pub use vehicle::{AxleParams, Drive, SensorParams, TorsionParams, TyreFit, VehicleParams};
 
 /// Errors of the simulator.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]

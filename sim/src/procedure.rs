@@ -16,7 +16,7 @@ use itpms_core::{Wheel, WheelSet};
 use crate::cycle::Cycle;
 use crate::faults::{Fault, FaultKind};
 use crate::sim::SimConfig;
-use crate::vehicle::VehicleParams;
+use itpms_core::VehicleDescription;
 
 /// The regulation a test belongs to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -84,7 +84,7 @@ pub fn deflation_faults(wheels: WheelSet, fraction: f64) -> Vec<Fault> {
 
 /// The UN R141 tests on `vehicle`: a puncture on each wheel, diffusion on all four, and a
 /// fault-free hour.
-pub fn r141(vehicle: &VehicleParams, seed: u64) -> Vec<RegulationTest> {
+pub fn r141(vehicle: &VehicleDescription, seed: u64) -> Vec<RegulationTest> {
     let mut tests = Vec::new();
     let run = |faults: Vec<Fault>, duration_s: f64, seed: u64| SimConfig {
         vehicle: vehicle.clone(),
@@ -137,7 +137,7 @@ pub fn r141(vehicle: &VehicleParams, seed: u64) -> Vec<RegulationTest> {
 }
 
 /// The FMVSS 138 tests on `vehicle`: 25 % under placard on each single wheel and on all four.
-pub fn fmvss138(vehicle: &VehicleParams, seed: u64) -> Vec<RegulationTest> {
+pub fn fmvss138(vehicle: &VehicleDescription, seed: u64) -> Vec<RegulationTest> {
     let sets: Vec<WheelSet> = Wheel::ALL
         .into_iter()
         .map(WheelSet::single)

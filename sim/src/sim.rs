@@ -8,7 +8,7 @@ use itpms_core::model::{
     QuarterCarParams, STANDARD_GRAVITY_MPS2 as G, Tyre, gauge_pressure_at_temperature,
 };
 use itpms_core::{
-    Block, Gear, PerWheel, RoadClass, Signal, ToothTimes, VehicleSample, Wheel, WheelSet,
+    Axle, Block, Gear, PerWheel, RoadClass, Signal, ToothTimes, VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::Vector4;
 
@@ -19,7 +19,7 @@ use crate::faults::{ClockMode, Fault, FaultKind, LoadPlace, SensorId, SensorMode
 use crate::rng::Stream;
 use crate::road::Road;
 use crate::tyre_wheel::WheelRotation;
-use crate::vehicle::{Drive, VehicleParams};
+use itpms_core::{DrivenAxle, VehicleDescription};
 
 /// Integration step, s.
 pub const STEP_S: f64 = 1e-3;
@@ -40,7 +40,7 @@ const DOORS_OPEN_S: f64 = 20.0;
 #[derive(Clone, Debug)]
 pub struct SimConfig {
     /// The vehicle.
-    pub vehicle: VehicleParams,
+    pub vehicle: VehicleDescription,
     /// The drive cycle.
     pub cycle: Cycle,
     /// Seed of every random thing in the run.
@@ -57,7 +57,7 @@ impl SimConfig {
     /// The default vehicle on `cycle` for `duration_s` with seed `seed` and no faults.
     pub fn new(cycle: Cycle, duration_s: f64, seed: u64) -> Self {
         SimConfig {
-            vehicle: VehicleParams::default(),
+            vehicle: VehicleDescription::default(),
             cycle,
             seed,
             duration_s,
@@ -181,7 +181,7 @@ enum Halt {
 /// The simulator. Deterministic from its seed.
 pub struct Simulator {
     cfg: SimConfig,
-    veh: Arc<VehicleParams>,
+    veh: Arc<VehicleDescription>,
     tyres: [Tyre; 2],
     route: Route,
     road: Road,
@@ -248,7 +248,9 @@ fn axle_of(w: Wheel) -> usize {
 impl Simulator {
     /// Builds a simulator; checks the vehicle and the faults.
     pub fn new(cfg: SimConfig) -> Result<Self, SimError> {
-        cfg.vehicle.check()?;
+        cfg.vehicle
+            .check()
+            .map_err(|e| SimError::Vehicle(e.to_string()))?;
         if !(cfg.duration_s.is_finite() && cfg.duration_s > 0.0) {
             return Err(SimError::Spec(format!(
                 "duration {} s must be a finite number greater than zero",
@@ -257,13 +259,12 @@ impl Simulator {
         }
         let v = &cfg.vehicle;
         let seed = cfg.seed;
-        let tyre_for = |axle: &crate::vehicle::AxleParams| -> Result<Tyre, SimError> {
-            v.tyre
-                .at_placard(axle.placard_pressure_kpa)
+        let tyre_for = |axle: Axle| -> Result<Tyre, SimError> {
+            v.tyre(axle)
                 .check()
                 .map_err(|e| SimError::Vehicle(format!("tyre.{e}")))
         };
-        let tyres = [tyre_for(&v.front)?, tyre_for(&v.rear)?];
+        let tyres = [tyre_for(Axle::Front)?, tyre_for(Axle::Rear)?];
         let mut tyre_rng = Stream::new(seed, 10);
         let radius_scale = PerWheel::from_fn(|_| 1.0 + v.tyre_radius_spread * tyre_rng.normal());
         let mut wheel_rng = Stream::new(seed, 11);
@@ -301,9 +302,7 @@ impl Simulator {
             accel: 0.0,
             road: 0.0,
         });
-        let r_nominal_m = v.tyre.unloaded_radius_m
-            - v.tyre.radius_deflection_ratio * (v.curb_mass_kg / 4.0 * G)
-                / v.tyre.stiffness_at_placard_n_per_m;
+        let r_nominal_m = v.nominal_rolling_radius_m();
         let mut sim = Simulator {
             tyres,
             route: match cfg.road_class {
@@ -442,8 +441,8 @@ impl Simulator {
         let v = &self.cfg.vehicle;
         let l = v.wheelbase_m;
         let sprung = v.sprung_mass_kg();
-        let front = sprung * (l - v.cg_to_front_axle_m) / l / 2.0;
-        let rear = sprung * v.cg_to_front_axle_m / l / 2.0;
+        let front = sprung * (l - v.cg_to_front_axle_m()) / l / 2.0;
+        let rear = sprung * v.cg_to_front_axle_m() / l / 2.0;
         let mut m = PerWheel::from_fn(|w| if axle_of(w) == 0 { front } else { rear });
         for p in &self.payloads {
             let rear_share = p.x_m / l;
@@ -474,9 +473,7 @@ impl Simulator {
             let axle = if axle_of(w) == 0 { &v.front } else { &v.rear };
             let p = self.pressure_pa(w);
             let tyre = self.tyres.get(axle_of(w)).copied();
-            let kt = tyre.map_or(v.tyre.stiffness_at_placard_n_per_m, |t| {
-                t.vertical_stiffness_n_per_m(p)
-            });
+            let kt = tyre.map_or(f64::NAN, |t| t.vertical_stiffness_n_per_m(p));
             let (ks_f, bs_f) = self.suspension_factors(w);
             let want = QuarterCarParams {
                 ms_kg: masses[w],
@@ -559,7 +556,7 @@ impl Simulator {
             match f.kind {
                 FaultKind::Load(mass, place) => {
                     let l = v.wheelbase_m;
-                    let a = v.cg_to_front_axle_m;
+                    let a = v.cg_to_front_axle_m();
                     let (x_m, y_m) = match place {
                         LoadPlace::Center => (a, 0.0),
                         LoadPlace::Front => (1.1, 0.0),
@@ -736,9 +733,9 @@ impl Simulator {
         // Traction limit.
         let mu = seg.friction;
         let driven_share = match veh.drive {
-            Drive::Front => (veh.wheelbase_m - veh.cg_to_front_axle_m) / veh.wheelbase_m,
-            Drive::Rear => veh.cg_to_front_axle_m / veh.wheelbase_m,
-            Drive::All => 1.0,
+            DrivenAxle::Front => (veh.wheelbase_m - veh.cg_to_front_axle_m()) / veh.wheelbase_m,
+            DrivenAxle::Rear => veh.cg_to_front_axle_m() / veh.wheelbase_m,
+            DrivenAxle::All => 1.0,
         };
         let moved = mass + trailer;
         let a_max_traction =
@@ -823,7 +820,6 @@ impl Simulator {
         // --- Road, corners, tyres, wheels.
         self.road.extend_to(self.s, &self.route);
         self.route.prune(self.s - l);
-        let runout = veh.tyre_runout_m / veh.tyre.unloaded_radius_m;
         for w in Wheel::ALL {
             let front = axle_of(w) == 0;
             let track_index = usize::from(w.side() != itpms_core::Side::Left);
@@ -861,10 +857,10 @@ impl Simulator {
             let ground = (vx * vx + vy * vy).sqrt();
             // Longitudinal force and slip.
             let share = match (veh.drive, front) {
-                (Drive::Front, true) | (Drive::Rear, false) => 0.5,
-                (Drive::Front, false) | (Drive::Rear, true) => 0.0,
-                (Drive::All, true) => 0.3,
-                (Drive::All, false) => 0.2,
+                (DrivenAxle::Front, true) | (DrivenAxle::Rear, false) => 0.5,
+                (DrivenAxle::Front, false) | (DrivenAxle::Rear, true) => 0.0,
+                (DrivenAxle::All, true) => 0.3,
+                (DrivenAxle::All, false) => 0.2,
             };
             // Drive and engine braking act on the driven wheels, the brakes on all four.
             let fx = if f_total >= engine_brake_limit {
@@ -877,12 +873,11 @@ impl Simulator {
                 };
                 f_total * bf / 2.0
             };
-            let spread = veh.tyre.unloaded_radius_m * (self.radius_scale[w] - 1.0);
-            let re = self
-                .tyres
-                .get(axle_of(w))
-                .map_or(f64::NAN, |t| t.effective_rolling_radius_m(p, load))
-                + spread;
+            let tyre = self.tyres.get(axle_of(w));
+            let r0 = tyre.map_or(f64::NAN, |t| t.params().unloaded_radius_m);
+            let spread = r0 * (self.radius_scale[w] - 1.0);
+            let runout = veh.tyre_runout_m / r0;
+            let re = tyre.map_or(f64::NAN, |t| t.effective_rolling_radius_m(p, load)) + spread;
             // Slip builds up over the tyre's relaxation length, so it follows the load
             // through a first-order lag; a (nearly) lifted wheel keeps a third of its
             // static grip through the wheel's inertia.
@@ -1092,9 +1087,9 @@ impl Simulator {
         let shift = self.clock_shift_s(now);
         // Vehicle reference speed from the non-driven wheels.
         let reference = match veh.drive {
-            Drive::Front => [Wheel::RL, Wheel::RR],
-            Drive::Rear => [Wheel::FL, Wheel::FR],
-            Drive::All => [Wheel::RL, Wheel::RR],
+            DrivenAxle::Front => [Wheel::RL, Wheel::RR],
+            DrivenAxle::Rear => [Wheel::FL, Wheel::FR],
+            DrivenAxle::All => [Wheel::RL, Wheel::RR],
         };
         let ref_speed = reference
             .iter()

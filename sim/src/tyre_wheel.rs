@@ -6,7 +6,7 @@ use std::f64::consts::PI;
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use crate::rng::Stream;
-use crate::vehicle::TorsionParams;
+use itpms_core::TorsionDescription;
 
 /// Number of recent edge times kept per wheel.
 const EDGE_RING: usize = 128;
@@ -20,7 +20,7 @@ struct Torsion {
 }
 
 impl Torsion {
-    fn new(p: &TorsionParams, frequency_hz: f64, dt_s: f64) -> Self {
+    fn new(p: &TorsionDescription, frequency_hz: f64, dt_s: f64) -> Self {
         let w = 2.0 * PI * frequency_hz;
         #[rustfmt::skip]
         let m = Matrix3::new(
@@ -40,7 +40,7 @@ impl Torsion {
 /// The rotating wheel of one corner.
 #[derive(Clone, Debug)]
 pub struct WheelRotation {
-    params: TorsionParams,
+    params: TorsionDescription,
     torsion: Torsion,
     torsion_state: Vector2<f64>,
     /// Rim angle within the current revolution, rad.
@@ -61,7 +61,7 @@ impl WheelRotation {
     /// A wheel with `teeth` teeth whose edges sit off their nominal place by a normal error
     /// of `edge_error_sd` pitches (clamped to +-0.3).
     pub fn new(
-        params: TorsionParams,
+        params: TorsionDescription,
         teeth: u16,
         edge_error_sd: f64,
         dt_s: f64,
@@ -223,7 +223,7 @@ mod tests {
     #[test]
     fn perfect_encoder_measures_constant_speed_exactly() {
         let mut rng = Stream::new(1, 1);
-        let mut w = WheelRotation::new(TorsionParams::default(), 48, 0.0, 1e-3, &mut rng);
+        let mut w = WheelRotation::new(TorsionDescription::default(), 48, 0.0, 1e-3, &mut rng);
         let mut edges = Vec::with_capacity(64);
         let mut t = 0.0;
         for _ in 0..2000 {
@@ -247,7 +247,7 @@ mod tests {
 
     #[test]
     fn torsional_mode_rings_at_its_frequency() {
-        let p = TorsionParams::default();
+        let p = TorsionDescription::default();
         let t = Torsion::new(&p, 45.0, 1e-4);
         let mut x = Vector2::new(0.0, 1.0);
         let mut crossings = Vec::new();

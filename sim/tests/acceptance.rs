@@ -469,7 +469,7 @@ fn a_trailer_loads_the_hitch_and_pulls_the_driven_wheels() {
 #[test]
 fn regulation_procedures_deflate_during_the_stop_after_the_warm_soak() {
     use itpms_sim::procedure::{self, DEFLATION_STOP_S, Standard, WARM_SOAK_S};
-    let vehicle = itpms_sim::VehicleParams::default();
+    let vehicle = itpms_sim::VehicleDescription::default();
     let r141 = procedure::r141(&vehicle, 1);
     assert_eq!(r141.len(), 6);
     assert!(r141.iter().filter(|t| t.faulted_wheels.len() == 1).count() == 4);

@@ -73,7 +73,7 @@ fn centroids(cfg: SimConfig, from_s: f64, to_s: f64) -> (ChassisSpectrum, [f64; 
 fn a_soft_tyre_lowers_its_corner_s_wheel_hop() {
     let mut cfg = SimConfig::new(Cycle::Fmvss138, 1500.0, 31);
     cfg.road_class = Some(RoadClass::C);
-    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre.carcass_fraction);
+    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre(itpms_core::Axle::Front).carcass_fraction);
     let cfg = cfg.with_fault(Fault {
         kind: FaultKind::AirLoss {
             wheels: WheelSet::EMPTY.with(Wheel::FL),

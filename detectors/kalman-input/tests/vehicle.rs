@@ -30,7 +30,7 @@ fn drive(cfg: SimConfig) -> KalmanInput {
 fn a_soft_tyre_lowers_both_indicators() {
     let mut cfg = SimConfig::new(Cycle::Fmvss138, 1500.0, 51);
     cfg.road_class = Some(RoadClass::B);
-    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre.carcass_fraction);
+    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre(itpms_core::Axle::Front).carcass_fraction);
     let cfg = cfg.with_fault(Fault {
         kind: FaultKind::AirLoss {
             wheels: WheelSet::EMPTY.with(Wheel::FR),

@@ -27,7 +27,7 @@ fn drive(cfg: SimConfig, params: UioParams) -> Uio {
 fn a_soft_tyre_moves_all_three_indicators() {
     let mut cfg = SimConfig::new(Cycle::Fmvss138, 1500.0, 41);
     cfg.road_class = Some(RoadClass::D);
-    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre.carcass_fraction);
+    let fraction = 0.30 / (1.0 - cfg.vehicle.tyre(itpms_core::Axle::Front).carcass_fraction);
     let cfg = cfg.with_fault(Fault {
         kind: FaultKind::AirLoss {
             wheels: WheelSet::EMPTY.with(Wheel::RR),
