@@ -27,7 +27,8 @@ pub struct DecodeArgs {
     pub strict: bool,
 }
 
-/// `itpms replay LOG [--dbc FILE.dbc --map FILE.toml] [--config FILE] [--json]`.
+/// `itpms replay LOG [--dbc FILE.dbc --map FILE.toml] [--vehicle FILE.toml] [--config FILE]
+/// [--json]`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
     /// The log: candump or Vector ASC (with --dbc and --map), or the CSV `itpms simulate`
@@ -39,6 +40,10 @@ pub struct ReplayArgs {
     /// The signal map (TOML): which message and signal carries each sample field.
     #[arg(long, value_name = "FILE.toml")]
     pub map: Option<PathBuf>,
+    /// The vehicle file (the simulator's schema): the car the detectors are configured for
+    /// (else the configuration's [vehicle] section, else the default vehicle).
+    #[arg(long, value_name = "FILE.toml")]
+    pub vehicle: Option<PathBuf>,
     /// Supervisor and detector configuration (TOML or JSON); the default set without it.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
@@ -189,6 +194,12 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
     let config = match &args.config {
         Some(path) => Config::from_file(path).map_err(|e| e.to_string())?,
         None => Config::default_set().map_err(|e| e.to_string())?,
+    };
+    let config = match &args.vehicle {
+        Some(path) => config
+            .with_vehicle(itpms_sim::vehicle::from_file(path).map_err(|e| e.to_string())?)
+            .map_err(|e| e.to_string())?,
+        None => config,
     };
     let mut supervisor = config
         .build(&Registry::builtin())

@@ -424,14 +424,18 @@ fn print_figures(title: &str, rows: &[Figures]) {
 
 /// Runs `itpms evaluate`.
 pub fn run(args: EvaluateArgs) -> Result<(), String> {
-    let vehicle = match &args.vehicle {
-        Some(p) => itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
-        None => VehicleDescription::default(),
-    };
-    let mut config = match &args.config {
+    let config = match &args.config {
         Some(p) => Config::from_file(p).map_err(|e| e.to_string())?,
         None => Config::default_set().map_err(|e| e.to_string())?,
     };
+    // One description of the car, for the simulator and the detectors alike.
+    let vehicle = match &args.vehicle {
+        Some(p) => itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
+        None => config.vehicle.clone(),
+    };
+    let mut config = config
+        .with_vehicle(vehicle.clone())
+        .map_err(|e| e.to_string())?;
     if !args.detectors.is_empty() {
         let tag = |v: &serde_json::Value| v.get("type").and_then(|t| t.as_str()).map(String::from);
         for want in &args.detectors {

@@ -197,14 +197,19 @@ fn load_config(path: Option<&Path>) -> Result<Config, String> {
 
 /// Runs `itpms regulation`.
 pub fn run(args: RegulationArgs) -> Result<(), String> {
+    let config = load_config(args.config.as_deref())?;
+    // One description of the car, for the simulator and the detectors alike: the vehicle
+    // file, else the configuration's [vehicle] section.
     let (vehicle, name) = match &args.vehicle {
         Some(p) => (
             itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
             p.display().to_string(),
         ),
-        None => (VehicleDescription::default(), "default".to_string()),
+        None => (config.vehicle.clone(), config.vehicle.name.clone()),
     };
-    let config = load_config(args.config.as_deref())?;
+    let config = config
+        .with_vehicle(vehicle.clone())
+        .map_err(|e| e.to_string())?;
     // Fail on a bad configuration before simulating anything.
     config
         .build(&Registry::builtin())

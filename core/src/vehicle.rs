@@ -560,6 +560,14 @@ impl Default for RoadLoad {
     }
 }
 
+impl RoadLoad {
+    /// Tractive acceleration `a_x + k_drag v^2 + k_roll` at longitudinal acceleration `a_x`
+    /// (the accelerometer also feels the grade, as the tyres do) and speed `v`, m/s^2.
+    pub fn tractive_accel_mps2(&self, accel_long_mps2: f64, speed_mps: f64) -> f64 {
+        accel_long_mps2 + self.drag_per_mass_per_m * speed_mps * speed_mps + self.rolling_accel_mps2
+    }
+}
+
 impl VehicleDescription {
     /// The axle's description.
     pub fn axle(&self, axle: Axle) -> &AxleDescription {

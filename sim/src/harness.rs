@@ -239,17 +239,29 @@ pub mod road_input {
     /// Detection limit after the loss, s.
     pub const LIMIT_S: f64 = 600.0;
 
-    /// A corner off the simulated car's, for configuring a model-based detector wrongly:
-    /// spring +20 %, damper -20 %, tyre -10 %, both masses +15 % (a vehicle line's spread
-    /// and a configuration taken from a sister model).
-    pub fn corner_off_the_car() -> itpms_core::model::QuarterCarParams {
-        let n = itpms_core::model::QuarterCarParams::default();
-        itpms_core::model::QuarterCarParams {
-            ms_kg: n.ms_kg * 1.15,
-            mus_kg: n.mus_kg * 1.15,
-            ks_n_per_m: n.ks_n_per_m * 1.2,
-            bs_ns_per_m: n.bs_ns_per_m * 0.8,
-            kt_n_per_m: n.kt_n_per_m * 0.9,
+    /// A description off the simulated car's, for describing the car to a model-based
+    /// detector wrongly: springs +20 %, dampers -20 %, tyres -10 %, the masses +15 % (a
+    /// vehicle line's spread and a description taken from a sister model). Each corner is
+    /// then the default corner with those changes.
+    pub fn vehicle_off_the_car() -> itpms_core::VehicleDescription {
+        let n = itpms_core::VehicleDescription::default();
+        let axle = |a: &itpms_core::AxleDescription| itpms_core::AxleDescription {
+            unsprung_mass_kg: a.unsprung_mass_kg * 1.15,
+            spring_n_per_m: a.spring_n_per_m * 1.2,
+            damper_ns_per_m: a.damper_ns_per_m * 0.8,
+            ..a.clone()
+        };
+        itpms_core::VehicleDescription {
+            curb_mass_kg: n.curb_mass_kg * 1.15,
+            front: axle(&n.front),
+            rear: axle(&n.rear),
+            tyre: itpms_core::TyreDescription {
+                stiffness_at_placard_n_per_m: Some(
+                    n.tyre(itpms_core::Axle::Front).reference_stiffness_n_per_m * 0.9,
+                ),
+                ..n.tyre.clone()
+            },
+            ..n
         }
     }
 

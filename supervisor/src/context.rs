@@ -24,21 +24,18 @@
 //! - Driving time since the last reset.
 
 use itpms_core::model::{QuarterCarParams, TyreParams};
-use itpms_core::{Error, RoadClass, VehicleContext, VehicleSample, Wheel};
+use itpms_core::{
+    Axle, Error, RoadClass, VehicleContext, VehicleDescription, VehicleSample, Wheel,
+};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the context stage.
+/// Parameters of the context stage: its own tuning. The rolling radius that turns wheel
+/// speed into vehicle speed, the wheelbase (the rear wheels meet the front wheels' road that
+/// much later) and the corners and tyres the road-class estimates assume are the vehicle
+/// description's ([`build_for`](Self::build_for)).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ContextParams {
-    /// Rolling radius that turns wheel speed into vehicle speed, m.
-    pub nominal_rolling_radius_m: f64,
-    /// The corner the road-class estimate assumes.
-    pub corner: QuarterCarParams,
-    /// The tyre the wheel-speed road-class estimate assumes.
-    pub tyre: TyreParams,
-    /// Wheelbase, m (the rear wheels meet the front wheels' road this much later).
-    pub wheelbase_m: f64,
     /// Averaging time of the road-class estimate, s.
     pub road_window_s: f64,
     /// Relative spread of the wheel speeds that counts as slipping on a straight.
@@ -52,10 +49,6 @@ pub struct ContextParams {
 impl Default for ContextParams {
     fn default() -> Self {
         ContextParams {
-            nominal_rolling_radius_m: 0.3095,
-            corner: QuarterCarParams::default(),
-            tyre: TyreParams::default(),
-            wheelbase_m: 2.7,
             road_window_s: 10.0,
             slip_spread: 0.05,
             stop_s: 60.0,
@@ -190,7 +183,15 @@ impl Roughness {
         None
     }
 
-    fn update(&mut self, t: f64, dt: f64, wheels: [f64; 4], speed: f64, p: &ContextParams) {
+    fn update(
+        &mut self,
+        t: f64,
+        dt: f64,
+        wheels: [f64; 4],
+        speed: f64,
+        wheelbase_m: f64,
+        p: &ContextParams,
+    ) {
         if !(dt > 0.0 && dt < 0.1 && speed > 5.0) || wheels.iter().any(|w| *w <= 0.0) {
             self.interrupt();
             return;
@@ -222,7 +223,7 @@ impl Roughness {
         }
         self.head = (self.head + 1) % DELAY_SLOTS;
         self.len = (self.len + 1).min(DELAY_SLOTS);
-        if let Some((dfl, dfr)) = self.front_at(t - p.wheelbase_m / speed) {
+        if let Some((dfl, dfr)) = self.front_at(t - wheelbase_m / speed) {
             let product = 0.5 * (dfl * rl + dfr * rr);
             let k = (dt / (WHEEL_WINDOWS * p.road_window_s)).min(1.0);
             self.cov += k * (product - self.cov);
@@ -253,6 +254,9 @@ pub const CONTEXT_STATE_LEN: usize = 15;
 #[derive(Clone, Debug, PartialEq)]
 pub struct ContextEstimator {
     params: ContextParams,
+    /// The vehicle's rolling radius (the ECU's), m, and wheelbase, m.
+    nominal_rolling_radius_m: f64,
+    wheelbase_m: f64,
     road_gain: f64,
     wheel_gain: f64,
     roughness: Roughness,
@@ -271,18 +275,37 @@ pub struct ContextEstimator {
 }
 
 impl ContextParams {
-    /// Checks the parameters, naming the field, and builds the context stage.
+    /// Checks the parameters, naming the field, and builds the context stage for the default
+    /// vehicle.
     pub fn build(self) -> Result<ContextEstimator, Error> {
-        Error::check_positive("nominal_rolling_radius_m", self.nominal_rolling_radius_m)?;
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the context stage for `vehicle`: the road-class
+    /// gains are the mean of its two axles' (the chassis accelerometers of all four corners
+    /// are averaged; the wheel-speed covariance pairs a front wheel with a rear one).
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<ContextEstimator, Error> {
+        vehicle.check()?;
         Error::check_positive("road_window_s", self.road_window_s)?;
         Error::check_positive("slip_spread", self.slip_spread)?;
         Error::check_range("stop_s", self.stop_s, 0.0, 1e6)?;
         Error::check_range("load_changed_hold_s", self.load_changed_hold_s, 0.0, 1e6)?;
-        Error::check_positive("wheelbase_m", self.wheelbase_m)?;
-        let road_gain = road_gain(&self.corner)?;
-        let wheel_gain = wheel_gain(&self.corner, &self.tyre)?;
+        let [front, rear] = [Axle::Front, Axle::Rear].map(|a| vehicle.corner(a));
+        let [front_tyre, rear_tyre] = [Axle::Front, Axle::Rear].map(|a| vehicle.tyre(a));
+        let road_gain = if front == rear {
+            road_gain(&front)?
+        } else {
+            0.5 * (road_gain(&front)? + road_gain(&rear)?)
+        };
+        let wheel_gain = if front == rear && front_tyre == rear_tyre {
+            wheel_gain(&front, &front_tyre)?
+        } else {
+            libm::sqrt(wheel_gain(&front, &front_tyre)? * wheel_gain(&rear, &rear_tyre)?)
+        };
         Ok(ContextEstimator {
             params: self,
+            nominal_rolling_radius_m: vehicle.nominal_rolling_radius_m(),
+            wheelbase_m: vehicle.wheelbase_m,
             road_gain,
             wheel_gain,
             roughness: Roughness::new(),
@@ -410,7 +433,7 @@ impl ContextEstimator {
     pub fn update(&mut self, sample: &VehicleSample<'_>) -> &VehicleContext {
         let t = sample.time_s;
         let dt = step_s(t, &mut self.last_time_s);
-        let wheels = WheelSpeeds::read(sample, self.params.nominal_rolling_radius_m);
+        let wheels = WheelSpeeds::read(sample, self.nominal_rolling_radius_m);
         let speed = sample
             .vehicle_speed_mps
             .finite()
@@ -507,7 +530,7 @@ impl ContextEstimator {
         }
         if wheels.all_valid {
             self.roughness
-                .update(sample.time_s, dt, wheels.radps, speed, &p);
+                .update(sample.time_s, dt, wheels.radps, speed, self.wheelbase_m, &p);
         } else {
             self.roughness.interrupt();
         }
@@ -650,7 +673,10 @@ mod tests {
         t += 0.01;
         let c = ctx.update(&sample(t, 50.0));
         assert!(c.load_changed);
-        assert!((c.speed_mps - 50.0 * 0.3095).abs() < 1e-9);
+        // The default vehicle's ECU radius: r0 less a third of the deflation under a quarter
+        // of the curb weight.
+        let radius = 0.316 - 1580.0 / 4.0 * itpms_core::model::STANDARD_GRAVITY_MPS2 / 3.0 / 2e5;
+        assert!((c.speed_mps - 50.0 * radius).abs() < 1e-9);
         assert!((ctx.driving_since_reset_s() - 1.0).abs() < 0.02);
     }
 }

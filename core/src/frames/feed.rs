@@ -19,9 +19,6 @@ pub struct FeedParams {
     pub min_speed_mps: f64,
     /// Length of a block of valid driving, s.
     pub block_s: f64,
-    /// Rolling radius that turns wheel speed into vehicle speed when the bus has no
-    /// reference speed, m.
-    pub rolling_radius_m: f64,
 }
 
 impl Default for FeedParams {
@@ -29,7 +26,6 @@ impl Default for FeedParams {
         FeedParams {
             min_speed_mps: 20.0 / 3.6,
             block_s: 10.0,
-            rolling_radius_m: 0.31,
         }
     }
 }
@@ -39,7 +35,6 @@ impl FeedParams {
     pub fn check(&self) -> Result<(), Error> {
         Error::check_range("min_speed_mps", self.min_speed_mps, 0.0, 100.0)?;
         Error::check_range("block_s", self.block_s, 0.1, 3600.0)?;
-        Error::check_range("rolling_radius_m", self.rolling_radius_m, 0.1, 1.0)?;
         Ok(())
     }
 }
@@ -68,6 +63,9 @@ pub struct CornerData<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CornerFeed {
     params: FeedParams,
+    /// Rolling radius that turns wheel speed into vehicle speed when the bus has no
+    /// reference speed, m (the car's).
+    rolling_radius_m: f64,
     /// Whether the road input is read too (else only the chassis acceleration).
     road_input: bool,
     clock: TickClock,
@@ -77,11 +75,14 @@ pub struct CornerFeed {
 }
 
 impl CornerFeed {
-    /// A feed with these settings.
-    pub fn new(params: FeedParams) -> Result<Self, Error> {
+    /// A feed with these settings on a car whose ABS ECU's rolling radius is
+    /// `rolling_radius_m` (the vehicle description's).
+    pub fn new(params: FeedParams, rolling_radius_m: f64) -> Result<Self, Error> {
         params.check()?;
+        Error::check_range("rolling_radius_m", rolling_radius_m, 0.1, 1.0)?;
         Ok(CornerFeed {
             params,
+            rolling_radius_m,
             road_input: true,
             clock: TickClock::new(0.5),
             next_start_s: PerWheel::splat(f64::NAN),
@@ -91,10 +92,10 @@ impl CornerFeed {
 
     /// A feed of the chassis acceleration alone (for detectors that estimate the road):
     /// [`CornerData::u`] is empty.
-    pub fn chassis_only(params: FeedParams) -> Result<Self, Error> {
+    pub fn chassis_only(params: FeedParams, rolling_radius_m: f64) -> Result<Self, Error> {
         Ok(CornerFeed {
             road_input: false,
-            ..Self::new(params)?
+            ..Self::new(params, rolling_radius_m)?
         })
     }
 
@@ -207,7 +208,7 @@ impl CornerFeed {
                 None => return f64::NAN,
             }
         }
-        0.25 * sum * self.params.rolling_radius_m
+        0.25 * sum * self.rolling_radius_m
     }
 }
 

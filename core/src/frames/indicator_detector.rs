@@ -67,19 +67,21 @@ pub struct IndicatorDetector<C, const N: usize> {
     zone: OperatingZone,
     feed: CornerFeed,
     tests: IndicatorTests<N>,
-    fresh: Corner<C, N>,
+    fresh: PerWheel<Corner<C, N>>,
     corners: PerWheel<Corner<C, N>>,
 }
 
 impl<C: CornerIndicators<N>, const N: usize> IndicatorDetector<C, N> {
-    /// A detector named `name` with `indicators` on every corner.
+    /// A detector named `name` with `indicators` on the corners, on a car whose ABS ECU's
+    /// rolling radius is `rolling_radius_m`.
     pub fn new(
         name: &'static str,
-        indicators: C,
+        indicators: PerWheel<C>,
         feed: FeedParams,
+        rolling_radius_m: f64,
         tests: IndicatorTests<N>,
     ) -> Result<Self, Error> {
-        let corner_feed = CornerFeed::chassis_only(feed)?;
+        let corner_feed = CornerFeed::chassis_only(feed, rolling_radius_m)?;
         Error::check_range("votes", tests.votes as f64, 1.0, N as f64)?;
         let v = feed.min_speed_mps;
         let zone = OperatingZone::new()
@@ -95,17 +97,17 @@ impl<C: CornerIndicators<N>, const N: usize> IndicatorDetector<C, N> {
                 value: N as f64,
                 reason: "one test per indicator",
             })?;
-        let fresh = Corner {
+        let fresh = indicators.map(|indicators| Corner {
             indicators,
             tests: tests_array,
             last: None,
-        };
+        });
         Ok(IndicatorDetector {
             name,
             zone,
             feed: corner_feed,
             tests,
-            corners: PerWheel::from_fn(|_| fresh.clone()),
+            corners: fresh.clone(),
             fresh,
         })
     }
@@ -217,7 +219,7 @@ impl<C: CornerIndicators<N>, const N: usize> Detector for IndicatorDetector<C, N
     }
 
     fn reset(&mut self) {
-        self.corners = PerWheel::from_fn(|_| self.fresh.clone());
+        self.corners = self.fresh.clone();
         self.feed.reset();
     }
 

@@ -40,20 +40,22 @@ pub struct ModelDetector<M> {
     zone: OperatingZone,
     feed: CornerFeed,
     monitor: MonitorParams,
-    fresh: M,
+    fresh: PerWheel<M>,
     models: PerWheel<M>,
     monitors: PerWheel<CornerMonitor>,
 }
 
 impl<M: CornerModel> ModelDetector<M> {
-    /// A detector named `name` with `model` on every corner.
+    /// A detector named `name` with `models` on the corners, on a car whose ABS ECU's
+    /// rolling radius is `rolling_radius_m`.
     pub fn new(
         name: &'static str,
-        model: M,
+        models: PerWheel<M>,
         feed: FeedParams,
+        rolling_radius_m: f64,
         monitor: MonitorParams,
     ) -> Result<Self, Error> {
-        let corner_feed = CornerFeed::new(feed)?;
+        let corner_feed = CornerFeed::new(feed, rolling_radius_m)?;
         let zone = OperatingZone::new()
             .with_range(
                 ContextQuantity::SpeedMps,
@@ -65,8 +67,8 @@ impl<M: CornerModel> ModelDetector<M> {
             zone,
             feed: corner_feed,
             monitor,
-            models: PerWheel::from_fn(|_| model.clone()),
-            fresh: model,
+            fresh: models.clone(),
+            models,
             monitors: PerWheel::splat(CornerMonitor::new(monitor)?),
         })
     }
@@ -145,7 +147,7 @@ impl<M: CornerModel> Detector for ModelDetector<M> {
     }
 
     fn reset(&mut self) {
-        self.models = PerWheel::from_fn(|_| self.fresh.clone());
+        self.models = self.fresh.clone();
         if let Ok(m) = CornerMonitor::new(self.monitor) {
             self.monitors = PerWheel::splat(m);
         }

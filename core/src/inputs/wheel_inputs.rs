@@ -183,8 +183,9 @@ pub fn steady_driving_zone(
         .with_slipping_factor(0.0))
 }
 
-/// The driving the wheel-speed detectors use, and the road-load model that turns the
-/// longitudinal acceleration into the tractive acceleration that makes the driven wheels slip.
+/// The driving the wheel-speed detectors use (their own tuning; the road load that turns the
+/// longitudinal acceleration into the tractive acceleration is the car's,
+/// [`RoadLoad`](crate::RoadLoad)).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DrivingLimits {
@@ -197,22 +198,16 @@ pub struct DrivingLimits {
     /// Largest |tractive acceleration x lateral acceleration| used, (m/s^2)^2: traction in a
     /// turn makes the driven axle's wheels slip unequally and non-linearly.
     pub max_combined_mps2_sq: f64,
-    /// Aerodynamic drag over mass, 1/m (`0.5 rho Cd A / m`).
-    pub drag_per_mass_per_m: f64,
-    /// Rolling resistance as an acceleration, m/s^2.
-    pub rolling_accel_mps2: f64,
 }
 
 impl Default for DrivingLimits {
-    /// Above 30 km/h, up to 1.5 m/s^2 along and 3 m/s^2 across, the default car's road load.
+    /// Above 30 km/h, up to 1.5 m/s^2 along and 3 m/s^2 across.
     fn default() -> Self {
         DrivingLimits {
             min_speed_mps: 30.0 / 3.6,
             max_accel_long_mps2: 1.5,
             max_accel_lat_mps2: 3.0,
             max_combined_mps2_sq: 0.6,
-            drag_per_mass_per_m: 0.5 * 1.2 * 0.68 / 1580.0,
-            rolling_accel_mps2: 0.012 * 9.81,
         }
     }
 }
@@ -224,25 +219,7 @@ impl DrivingLimits {
         Error::check_positive("limits.max_accel_long_mps2", self.max_accel_long_mps2)?;
         Error::check_positive("limits.max_accel_lat_mps2", self.max_accel_lat_mps2)?;
         Error::check_positive("limits.max_combined_mps2_sq", self.max_combined_mps2_sq)?;
-        Error::check_range(
-            "limits.drag_per_mass_per_m",
-            self.drag_per_mass_per_m,
-            0.0,
-            0.01,
-        )?;
-        Error::check_range(
-            "limits.rolling_accel_mps2",
-            self.rolling_accel_mps2,
-            0.0,
-            2.0,
-        )?;
         Ok(())
-    }
-
-    /// Tractive acceleration `a_x + k_drag v^2 + k_roll` at longitudinal acceleration `a_x`
-    /// (the accelerometer also feels the grade, as the tyres do) and speed `v`, m/s^2.
-    pub fn tractive_accel_mps2(&self, accel_long_mps2: f64, speed_mps: f64) -> f64 {
-        accel_long_mps2 + self.drag_per_mass_per_m * speed_mps * speed_mps + self.rolling_accel_mps2
     }
 
     /// Whether accelerations `a_x`, `a_y` and tractive acceleration `a_t` are within the

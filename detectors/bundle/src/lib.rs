@@ -5,10 +5,12 @@
 //! - [`Registry`]: tag -> how to build the detector from its parameters. [`Registry::builtin`]
 //!   holds every detector crate of itpms; [`Registry::register`] adds a user's own (a type
 //!   implementing [`DetectorParams`]); a tag registered twice is an error.
-//! - [`Config`]: a TOML or JSON file with the supervisor's parameters and a list of
-//!   detectors, each a table with its `type` tag and its parameters (defaults for what is
-//!   left out). Unknown or repeated tags, unknown keys and bad values are errors naming the
-//!   detector and the field.
+//! - [`Config`]: a TOML or JSON file with the `[vehicle]` (the one description of the car,
+//!   the simulator's vehicle-file schema), the supervisor's parameters and a list of
+//!   detectors, each a table with its `type` tag and its own tuning (defaults for what is
+//!   left out); what a detector expects of a fault on this car is derived from the vehicle.
+//!   Unknown or repeated tags, unknown keys and bad values are errors naming the detector and
+//!   the field.
 //! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
 //!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
 //!   road-input signal; `chassis-spectrum`, `uio` and `kalman-input` for cars with per-corner chassis
@@ -23,11 +25,16 @@
 //!
 //! let config = Config::from_toml(
 //!     r#"
+//!     [vehicle]
+//!     curb_mass_kg = 1200.0
+//!     front_weight_share = 0.62
+//!     [vehicle.tyre]
+//!     size = "195/65 R15"
 //!     [supervisor.fusion]
 //!     rule = "bayesian"
 //!     [[detector]]
 //!     type = "radius-deviation"
-//!     tolerance = 0.003
+//!     tolerance_share = 0.3
 //!     "#,
 //! )?;
 //! let supervisor = config.build(&Registry::builtin())?;
@@ -43,7 +50,7 @@
 
 use itpms_chassis_spectrum::ChassisSpectrumParams;
 use itpms_cls::ClsParams;
-use itpms_core::Detector;
+use itpms_core::{Detector, VehicleDescription};
 use itpms_ct_rls::CtParams;
 use itpms_dt_rls::DtParams;
 use itpms_kalman_input::KalmanInputParams;
@@ -116,89 +123,126 @@ pub enum ConfigError {
     /// The supervisor's parameters are out of range (the message names the field).
     #[error("supervisor: {0}")]
     Supervisor(itpms_core::Error),
+    /// The vehicle description is out of range (the message names the field).
+    #[error("vehicle: {0}")]
+    Vehicle(itpms_core::Error),
 }
 
 /// A detector's parameter type that the registry can build from configuration.
 pub trait DetectorParams: DeserializeOwned {
     /// The stable tag of the detector in configuration files (its `Detector::name`).
     const TAG: &'static str;
-    /// Checks the parameters and builds the detector.
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error>;
+    /// Checks the parameters and builds the detector for `vehicle` (what the detector
+    /// expects of a fault on this car is derived from its description).
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error>;
 }
 
 impl DetectorParams for RadiusParams {
     const TAG: &'static str = "radius-deviation";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for BetaParams {
     const TAG: &'static str = "beta-comparator";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for LoadParams {
     const TAG: &'static str = "load-sensitivity";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for SpectrumParams {
     const TAG: &'static str = "wheel-spectrum";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for CtParams {
     const TAG: &'static str = "ct-rls";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for DtParams {
     const TAG: &'static str = "dt-rls";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for ClsParams {
     const TAG: &'static str = "cls";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for UioParams {
     const TAG: &'static str = "uio";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for KalmanInputParams {
     const TAG: &'static str = "kalman-input";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 impl DetectorParams for ChassisSpectrumParams {
     const TAG: &'static str = "chassis-spectrum";
-    fn build_detector(self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-        Ok(Box::new(self.build()?))
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
     }
 }
 
 /// How a registry builds one detector from its parameters (a JSON value with the tag
 /// removed); errors are `(path, message)` for fields, or the detector's own check.
-type BuildFn = fn(serde_json::Value) -> Result<Box<dyn Detector>, BuildError>;
+type BuildFn = fn(serde_json::Value, &VehicleDescription) -> Result<Box<dyn Detector>, BuildError>;
 
 enum BuildError {
     Field(String, String),
@@ -207,12 +251,13 @@ enum BuildError {
 
 fn build_from<P: DetectorParams>(
     value: serde_json::Value,
+    vehicle: &VehicleDescription,
 ) -> Result<Box<dyn Detector>, BuildError> {
     let params: P = serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         BuildError::Field(path, e.into_inner().to_string())
     })?;
-    params.build_detector().map_err(BuildError::Invalid)
+    params.build_detector(vehicle).map_err(BuildError::Invalid)
 }
 
 /// Detector tags and how to build them.
@@ -265,11 +310,12 @@ impl Registry {
         self.entries.iter().map(|(t, _)| *t).collect()
     }
 
-    /// Builds detector number `index` (from 1, for messages) from its table.
+    /// Builds detector number `index` (from 1, for messages) from its table, for `vehicle`.
     fn build(
         &self,
         index: usize,
         mut table: serde_json::Value,
+        vehicle: &VehicleDescription,
     ) -> Result<Box<dyn Detector>, ConfigError> {
         let tag = match table.as_object_mut().and_then(|m| m.remove("type")) {
             Some(serde_json::Value::String(s)) => s,
@@ -282,7 +328,7 @@ impl Registry {
                 known: self.tags().join(", "),
             });
         };
-        build(table).map_err(|e| match e {
+        build(table, vehicle).map_err(|e| match e {
             BuildError::Field(path, message) => ConfigError::Field {
                 index,
                 tag: tag.clone(),
@@ -298,10 +344,14 @@ impl Registry {
     }
 }
 
-/// A configuration file: the supervisor's parameters and the detectors.
+/// A configuration file: the vehicle, the supervisor's parameters and the detectors.
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Config {
+    /// The vehicle (the schema of the simulator's vehicle file): what the supervisor and
+    /// every detector know of the car; the default vehicle when left out.
+    #[serde(default)]
+    pub vehicle: VehicleDescription,
     /// The supervisor's parameters.
     #[serde(default)]
     pub supervisor: SupervisorParams,
@@ -345,7 +395,7 @@ impl Config {
     pub fn detectors(&self, registry: &Registry) -> Result<Vec<Box<dyn Detector>>, ConfigError> {
         let mut out: Vec<Box<dyn Detector>> = Vec::with_capacity(self.detector.len());
         for (i, table) in self.detector.iter().enumerate() {
-            let d = registry.build(i + 1, table.clone())?;
+            let d = registry.build(i + 1, table.clone(), &self.vehicle)?;
             if out.iter().any(|e| e.name() == d.name()) {
                 return Err(ConfigError::DuplicateDetector {
                     index: i + 1,
@@ -357,10 +407,26 @@ impl Config {
         Ok(out)
     }
 
-    /// Builds the supervisor with its detectors.
+    /// Builds the supervisor with its detectors, for the configured vehicle.
     pub fn build(&self, registry: &Registry) -> Result<Supervisor, ConfigError> {
+        self.vehicle.check().map_err(ConfigError::Vehicle)?;
         let detectors = self.detectors(registry)?;
-        Supervisor::new(self.supervisor, detectors).map_err(ConfigError::Supervisor)
+        Supervisor::for_vehicle(self.supervisor, &self.vehicle, detectors)
+            .map_err(ConfigError::Supervisor)
+    }
+
+    /// This configuration for `vehicle` instead of its own `[vehicle]` section; an error if
+    /// it has one (the car is described once).
+    pub fn with_vehicle(mut self, vehicle: VehicleDescription) -> Result<Self, ConfigError> {
+        if self.vehicle != VehicleDescription::default() && self.vehicle != vehicle {
+            return Err(ConfigError::Syntax(
+                "the vehicle is described twice: in the configuration's [vehicle] section and \
+                 in the vehicle file; give it once"
+                    .into(),
+            ));
+        }
+        self.vehicle = vehicle;
+        Ok(self)
     }
 }
 
@@ -369,8 +435,8 @@ impl Config {
 #[cfg(feature = "typetag")]
 #[typetag::serde(tag = "type")]
 pub trait DetectorConfig: std::fmt::Debug {
-    /// Checks the parameters and builds the detector.
-    fn build(&self) -> Result<Box<dyn Detector>, itpms_core::Error>;
+    /// Checks the parameters and builds the detector for `vehicle`.
+    fn build(&self, vehicle: &VehicleDescription) -> Result<Box<dyn Detector>, itpms_core::Error>;
 }
 
 #[cfg(feature = "typetag")]
@@ -378,8 +444,11 @@ macro_rules! typetag_impl {
     ($t:ty, $tag:literal) => {
         #[typetag::serde(name = $tag)]
         impl DetectorConfig for $t {
-            fn build(&self) -> Result<Box<dyn Detector>, itpms_core::Error> {
-                (*self).build_detector()
+            fn build(
+                &self,
+                vehicle: &VehicleDescription,
+            ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+                (*self).build_detector(vehicle)
             }
         }
     };

@@ -91,7 +91,10 @@ fn own_detectors_register_and_duplicates_are_refused() {
     }
     impl DetectorParams for Mine {
         const TAG: &'static str = "radius-deviation";
-        fn build_detector(self) -> Result<Box<dyn itpms_core::Detector>, itpms_core::Error> {
+        fn build_detector(
+            self,
+            _vehicle: &itpms_core::VehicleDescription,
+        ) -> Result<Box<dyn itpms_core::Detector>, itpms_core::Error> {
             let _ = self.tolerance;
             Ok(Box::new(itpms_wheel_speed::RadiusDeviation::new()?))
         }
@@ -114,12 +117,17 @@ fn own_detectors_register_and_duplicates_are_refused() {
 fn typetag_tags_match_the_registry() {
     use itpms_detectors::DetectorConfig;
     let configs: Vec<Box<dyn DetectorConfig>> = serde_json::from_str(
-        r#"[{"type": "radius-deviation", "tolerance": 0.003}, {"type": "wheel-spectrum"}]"#,
+        r#"[{"type": "radius-deviation", "tolerance_share": 0.3}, {"type": "wheel-spectrum"}]"#,
     )
     .unwrap();
     let names: Vec<String> = configs
         .iter()
-        .map(|c| c.build().unwrap().name().to_string())
+        .map(|c| {
+            c.build(&itpms_core::VehicleDescription::default())
+                .unwrap()
+                .name()
+                .to_string()
+        })
         .collect();
     assert_eq!(names, ["radius-deviation", "wheel-spectrum"]);
     let e =

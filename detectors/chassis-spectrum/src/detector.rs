@@ -10,7 +10,9 @@ use itpms_core::dsp::GoertzelBank;
 use itpms_core::frames::{
     CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
-use itpms_core::{Error, Magnitude, StateReader, StateWriter, VehicleSample};
+use itpms_core::{
+    Axle, Error, Magnitude, PerWheel, StateReader, StateWriter, VehicleDescription, VehicleSample,
+};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of [`ChassisSpectrum`].
@@ -47,8 +49,11 @@ pub struct ChassisSpectrumParams {
     pub clip_shifts: f64,
     /// CUSUM threshold of the detector's own decision.
     pub cusum_threshold: f64,
-    /// Suspension over tyre vertical stiffness `ks / kt` of the car, to turn a wheel-hop
-    /// frequency change into a tyre-stiffness change (`f^2 ~ ks + kt`).
+    /// Suspension over tyre vertical stiffness `ks / kt` of the corner, to turn a wheel-hop
+    /// frequency change into a tyre-stiffness change (`f^2 ~ ks + kt`): the car's, from the
+    /// vehicle description ([`build_for`](Self::build_for) sets it per axle; not read from
+    /// configuration).
+    #[serde(skip)]
     pub spring_to_tyre_stiffness: f64,
 }
 
@@ -121,13 +126,31 @@ impl ChassisSpectrumParams {
         }
     }
 
-    /// Checks the parameters and builds the detector.
+    /// Checks the parameters and builds the detector for the default vehicle.
     pub fn build(self) -> Result<ChassisSpectrum, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<ChassisSpectrum, Error> {
+        vehicle.check()?;
         self.check()?;
+        let corner = |axle| {
+            let c = vehicle.corner(axle);
+            ChassisCorner::new(&ChassisSpectrumParams {
+                spring_to_tyre_stiffness: c.ks_n_per_m / c.kt_n_per_m,
+                ..self
+            })
+        };
+        let (front, rear) = (corner(Axle::Front), corner(Axle::Rear));
         IndicatorDetector::new(
             "chassis-spectrum",
-            ChassisCorner::new(&self),
+            PerWheel::from_fn(|w| match w.axle() {
+                Axle::Front => front.clone(),
+                Axle::Rear => rear.clone(),
+            }),
             self.feed,
+            vehicle.nominal_rolling_radius_m(),
             IndicatorTests {
                 tests: [self.test()],
                 votes: 1,

@@ -12,9 +12,9 @@ use itpms_core::model::{
     COEFFICIENTS, Coefficients, ContinuousRegressor, Instruments, QuarterCarParams,
 };
 use itpms_core::{
-    ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, OperatingZone,
+    Axle, ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, OperatingZone,
     PerWheel, SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable,
-    VehicleContext, VehicleSample, Wheel, WheelSet,
+    VehicleContext, VehicleDescription, VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -26,7 +26,9 @@ use crate::signature::{FaultClass, classify};
 /// Samples after a restart before the prefilter has forgotten its start.
 const SETTLE_SAMPLES: u32 = 125;
 
-/// Parameters of [`ClsDetector`].
+/// Parameters of [`ClsDetector`]: its own tuning. The safe set starts from the
+/// [`VehicleDescription`]'s corner of each axle, and the rolling radius is the description's
+/// ([`build_for`](Self::build_for)); the safe set itself is learned after a reset.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ClsParams {
@@ -60,8 +62,6 @@ pub struct ClsParams {
     pub bank_margin: f64,
     /// CUSUM threshold of the detector's own decisions.
     pub cusum_threshold: f64,
-    /// The corner the estimates start from.
-    pub start: QuarterCarParams,
 }
 
 impl Default for ClsParams {
@@ -82,7 +82,6 @@ impl Default for ClsParams {
             bank_memory: 3000.0,
             bank_margin: 1.0,
             cusum_threshold: 25.0,
-            start: QuarterCarParams::default(),
         }
     }
 }
@@ -96,8 +95,15 @@ impl ClsParams {
         }
     }
 
-    /// Checks the parameters, naming the field in the error, and builds the detector.
+    /// Checks the parameters, naming the field in the error, and builds the detector for
+    /// the default vehicle.
     pub fn build(self) -> Result<ClsDetector, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<ClsDetector, Error> {
+        vehicle.check()?;
         self.feed.check()?;
         self.cautious.check()?;
         Error::check_range("region_sds", self.region_sds, 1.0, 100.0)?;
@@ -114,7 +120,34 @@ impl ClsParams {
             1e6,
         )?;
         Error::check_positive("cusum_threshold", self.cusum_threshold)?;
-        let start = Coefficients::of(&self.start)?;
+        let front = self.corner(&vehicle.corner(Axle::Front))?;
+        let rear = self.corner(&vehicle.corner(Axle::Rear))?;
+        let fresh = PerWheel::from_fn(|w| match w.axle() {
+            Axle::Front => front,
+            Axle::Rear => rear,
+        });
+        let zone = OperatingZone::new()
+            .with_range(
+                ContextQuantity::SpeedMps,
+                Trapezoid::at_least(self.feed.min_speed_mps * 0.8, self.feed.min_speed_mps)?,
+            )
+            .requiring(SignalSet::of(&[
+                SignalId::HighRateChassisAccel,
+                SignalId::HighRateRoadInput,
+            ]));
+        Ok(ClsDetector {
+            params: self,
+            zone,
+            feed: CornerFeed::new(self.feed, vehicle.nominal_rolling_radius_m())?,
+            fresh,
+            corners: fresh,
+            door_opened: false,
+        })
+    }
+
+    /// One corner starting from `start`.
+    fn corner(&self, nominal: &QuarterCarParams) -> Result<ClsCorner, Error> {
+        let start = Coefficients::of(nominal)?;
         let regressor = ContinuousRegressor::new(self.lambda)?;
         let instruments =
             Instruments::new(&start, self.lambda)?.ok_or(Error::InvalidParameter {
@@ -131,6 +164,7 @@ impl ClsParams {
         )?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let corner = ClsCorner {
+            start: *nominal,
             regressor,
             instruments,
             estimator,
@@ -145,29 +179,16 @@ impl ClsParams {
             bank: None,
             errors: Welford::default(),
         };
-        let zone = OperatingZone::new()
-            .with_range(
-                ContextQuantity::SpeedMps,
-                Trapezoid::at_least(self.feed.min_speed_mps * 0.8, self.feed.min_speed_mps)?,
-            )
-            .requiring(SignalSet::of(&[
-                SignalId::HighRateChassisAccel,
-                SignalId::HighRateRoadInput,
-            ]));
-        Ok(ClsDetector {
-            params: self,
-            zone,
-            feed: CornerFeed::new(self.feed)?,
-            fresh: corner,
-            corners: PerWheel::splat(corner),
-            door_opened: false,
-        })
+        Ok(corner)
     }
 }
 
 /// One corner of [`ClsDetector`].
 #[derive(Clone, Copy, Debug)]
 struct ClsCorner {
+    /// The corner the estimates start from, and whose coefficients the reset patterns and
+    /// the bank's tuned filters are taken around.
+    start: QuarterCarParams,
     regressor: ContinuousRegressor,
     instruments: Instruments,
     estimator: Cautious<Rls<COEFFICIENTS>>,
@@ -264,7 +285,7 @@ pub struct ClsDetector {
     params: ClsParams,
     zone: OperatingZone,
     feed: CornerFeed,
-    fresh: ClsCorner,
+    fresh: PerWheel<ClsCorner>,
     corners: PerWheel<ClsCorner>,
     door_opened: bool,
 }
@@ -291,7 +312,7 @@ impl ClsDetector {
     pub fn classification(&self) -> PerWheel<Option<FaultClass>> {
         let p = &self.params;
         self.corners
-            .map(|c| classify(&c.counts, &p.start, p.min_counts).map(|(f, _)| f))
+            .map(|c| classify(&c.counts, &c.start, p.min_counts).map(|(f, _)| f))
     }
 
     /// Each corner's bank verdict (`Some(None)`: no fault) and how strongly the data ask for
@@ -361,7 +382,7 @@ impl ClsDetector {
                         ..p.cautious
                     };
                     c.bank = KalmanBank::new(
-                        &p.start,
+                        &c.start,
                         safe,
                         p.bank_drift,
                         rv,
@@ -391,7 +412,7 @@ impl ClsDetector {
         // resets since learning does.
         let class = match c.bank.map(|b| b.verdict()) {
             Some((Some(fault), _)) => Some(fault),
-            _ => classify(&c.counts, &p.start, p.min_counts).map(|(f, _)| f),
+            _ => classify(&c.counts, &c.start, p.min_counts).map(|(f, _)| f),
         };
         for ((fault, h), test) in TESTED.iter().zip(c.tests.iter_mut()) {
             let llr = if class == Some(*fault) {
@@ -458,7 +479,7 @@ impl Detector for ClsDetector {
     }
 
     fn reset(&mut self) {
-        self.corners = PerWheel::splat(self.fresh);
+        self.corners = self.fresh;
         self.feed.reset();
         self.door_opened = false;
     }
@@ -519,7 +540,7 @@ impl Detector for ClsDetector {
                 *l = Welford::from_parts(parts);
             }
             c.bank = if learned {
-                make_bank(&self.params, SVector::from(safe), &c.errors)
+                make_bank(&self.params, &c.start, SVector::from(safe), &c.errors)
             } else {
                 None
             };
@@ -556,6 +577,7 @@ impl Detector for ClsDetector {
 /// learning's prediction errors; only gross departures are reset in it.
 fn make_bank(
     p: &ClsParams,
+    start: &QuarterCarParams,
     safe: SVector<f64, COEFFICIENTS>,
     errors: &Welford,
 ) -> Option<KalmanBank> {
@@ -566,7 +588,7 @@ fn make_bank(
     };
     let rv = errors.variance().max(1e-12);
     KalmanBank::new(
-        &p.start,
+        start,
         safe,
         p.bank_drift,
         rv,

@@ -4,7 +4,7 @@
 use itpms_core::estimation::Rls;
 use itpms_core::frames::{CornerData, CornerModel, FeedParams, ModelDetector, MonitorParams};
 use itpms_core::model::{COEFFICIENTS, Coefficients, QuarterCarParams, Ratios};
-use itpms_core::{Error, StateReader, StateWriter};
+use itpms_core::{Axle, Error, PerWheel, StateReader, StateWriter, VehicleDescription};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -36,7 +36,8 @@ const SETTLE_SAMPLES: u32 = 125;
 /// ```
 pub type CtRls = ModelDetector<CtCorner>;
 
-/// Parameters of [`CtRls`].
+/// Parameters of [`CtRls`]: its own tuning. The corners the estimates start from and the
+/// rolling radius are the [`VehicleDescription`]'s ([`build_for`](Self::build_for)).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CtParams {
@@ -54,8 +55,6 @@ pub struct CtParams {
     pub method: Method,
     /// Initial covariance of the (scaled) estimate.
     pub p0: f64,
-    /// The corner the estimates start from (any physical corner near the car's).
-    pub start: QuarterCarParams,
 }
 
 impl Default for CtParams {
@@ -70,34 +69,50 @@ impl Default for CtParams {
                 refresh_updates: 100,
             },
             p0: 1e3,
-            start: QuarterCarParams::default(),
         }
     }
 }
 
 impl CtParams {
-    /// Checks the parameters, naming the field in the error, and builds the detector.
+    /// Checks the parameters, naming the field in the error, and builds the detector for
+    /// the default vehicle.
     pub fn build(self) -> Result<CtRls, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`: each corner's estimate
+    /// starts from the vehicle's corner of its axle.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<CtRls, Error> {
+        vehicle.check()?;
         self.feed.check()?;
         self.monitor.check()?;
         Error::check_range("lambda", self.lambda, 0.5, 2000.0)?;
         Error::check_range("forgetting", self.forgetting, 0.9, 1.0)?;
         Error::check_range("update_every", f64::from(self.update_every), 1.0, 1e4)?;
         Error::check_positive("p0", self.p0)?;
-        let start = Coefficients::of(&self.start)?;
-        let est = CtEstimator::new(
-            self.lambda,
-            |t| Rls::new(t, self.p0, self.forgetting),
-            &start,
-        )?
-        .with_method(self.method, &start)?;
-        let corner = CtCorner {
-            est,
-            update_every: self.update_every,
-            samples: 0,
-            settled: 0,
+        let corner = |start: &QuarterCarParams| -> Result<CtCorner, Error> {
+            let start = Coefficients::of(start)?;
+            let est = CtEstimator::new(
+                self.lambda,
+                |t| Rls::new(t, self.p0, self.forgetting),
+                &start,
+            )?
+            .with_method(self.method, &start)?;
+            Ok(CtCorner {
+                est,
+                update_every: self.update_every,
+                samples: 0,
+                settled: 0,
+            })
         };
-        ModelDetector::new("ct-rls", corner, self.feed, self.monitor)
+        let front = corner(&vehicle.corner(Axle::Front))?;
+        let rear = corner(&vehicle.corner(Axle::Rear))?;
+        let models = PerWheel::from_fn(|w| match w.axle() {
+            Axle::Front => front,
+            Axle::Rear => rear,
+        });
+        let radius = vehicle.nominal_rolling_radius_m();
+        ModelDetector::new("ct-rls", models, self.feed, radius, self.monitor)
     }
 }
 

@@ -5,7 +5,7 @@
 use itpms_core::estimation::Rls;
 use itpms_core::frames::{CornerData, CornerModel, FeedParams, ModelDetector, MonitorParams};
 use itpms_core::model::{Discretisation, QuarterCarParams, Ratios};
-use itpms_core::{Error, StateReader, StateWriter};
+use itpms_core::{Axle, Error, PerWheel, StateReader, StateWriter, VehicleDescription};
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
@@ -33,7 +33,8 @@ use crate::estimator::{ArxEstimator, PARAMETERS};
 /// ```
 pub type DtRls = ModelDetector<DtCorner>;
 
-/// Parameters of [`DtRls`].
+/// Parameters of [`DtRls`]: its own tuning. The corners the estimates start from and the
+/// rolling radius are the [`VehicleDescription`]'s ([`build_for`](Self::build_for)).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct DtParams {
@@ -57,8 +58,6 @@ pub struct DtParams {
     pub instrumental: bool,
     /// Model samples between refreshes of the instrumental variables' auxiliary model.
     pub refresh_updates: u32,
-    /// The corner the estimates start from.
-    pub start: QuarterCarParams,
 }
 
 impl Default for DtParams {
@@ -82,14 +81,21 @@ impl Default for DtParams {
             input_scale: 100.0,
             instrumental: false,
             refresh_updates: 50,
-            start: QuarterCarParams::default(),
         }
     }
 }
 
 impl DtParams {
-    /// Checks the parameters, naming the field in the error, and builds the detector.
+    /// Checks the parameters, naming the field in the error, and builds the detector for
+    /// the default vehicle.
     pub fn build(self) -> Result<DtRls, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`: each corner's estimate
+    /// starts from the vehicle's corner of its axle.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<DtRls, Error> {
+        vehicle.check()?;
         self.feed.check()?;
         self.monitor.check()?;
         Error::check_range("decimation", f64::from(self.decimation), 1.0, 1000.0)?;
@@ -98,22 +104,31 @@ impl DtParams {
         Error::check_positive("p0", self.p0)?;
         Error::check_positive("input_scale", self.input_scale)?;
         let ts = self.sensor_period_s * f64::from(self.decimation);
-        let tf = self.start.check()?.discretise(Discretisation::Zoh, ts)?;
-        let theta = ArxEstimator::<Rls<PARAMETERS>>::scaled(&tf, self.input_scale);
-        let mut arx =
-            ArxEstimator::new(Rls::new(theta, self.p0, self.forgetting)?, self.input_scale);
-        if self.instrumental {
-            arx = arx.instrumental(self.refresh_updates);
-        }
-        let corner = DtCorner {
-            arx,
-            decimation: self.decimation,
-            ts_s: ts,
-            count: 0,
-            sum_u: 0.0,
-            sum_y: 0.0,
+        let corner = |start: QuarterCarParams| -> Result<DtCorner, Error> {
+            let tf = start.check()?.discretise(Discretisation::Zoh, ts)?;
+            let theta = ArxEstimator::<Rls<PARAMETERS>>::scaled(&tf, self.input_scale);
+            let mut arx =
+                ArxEstimator::new(Rls::new(theta, self.p0, self.forgetting)?, self.input_scale);
+            if self.instrumental {
+                arx = arx.instrumental(self.refresh_updates);
+            }
+            Ok(DtCorner {
+                arx,
+                decimation: self.decimation,
+                ts_s: ts,
+                count: 0,
+                sum_u: 0.0,
+                sum_y: 0.0,
+            })
         };
-        ModelDetector::new("dt-rls", corner, self.feed, self.monitor)
+        let front = corner(vehicle.corner(Axle::Front))?;
+        let rear = corner(vehicle.corner(Axle::Rear))?;
+        let models = PerWheel::from_fn(|w| match w.axle() {
+            Axle::Front => front,
+            Axle::Rear => rear,
+        });
+        let radius = vehicle.nominal_rolling_radius_m();
+        ModelDetector::new("dt-rls", models, self.feed, radius, self.monitor)
     }
 }
 

@@ -7,7 +7,7 @@ use itpms_core::dsp::BandPass;
 use itpms_core::frames::{
     CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
-use itpms_core::{Error, Magnitude, VehicleSample};
+use itpms_core::{Axle, Error, Magnitude, PerWheel, VehicleDescription, VehicleSample};
 use serde::{Deserialize, Serialize};
 
 use crate::filter::{FilterParams, RoadKalman};
@@ -62,8 +62,16 @@ impl Default for KalmanInputParams {
 }
 
 impl KalmanInputParams {
-    /// Checks the parameters, naming the field in the error, and builds the detector.
+    /// Checks the parameters, naming the field in the error, and builds the detector for
+    /// the default vehicle.
     pub fn build(self) -> Result<KalmanInput, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`: each corner's filter
+    /// models the vehicle's corner of its axle.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<KalmanInput, Error> {
+        vehicle.check()?;
         self.feed.check()?;
         let [lo, hi] = self.hop_band_hz;
         Error::check_range("hop_band_hz", lo, 0.5, 200.0)?;
@@ -77,11 +85,20 @@ impl KalmanInputParams {
                 self.cusum_threshold,
             )
         };
-        let corner = KalmanCorner::new(&self, DEFAULT_RATE_HZ)?;
+        let corner = |axle| {
+            let mut p = self;
+            p.filter.corner = vehicle.corner(axle);
+            KalmanCorner::new(&p, DEFAULT_RATE_HZ)
+        };
+        let (front, rear) = (corner(Axle::Front)?, corner(Axle::Rear)?);
         IndicatorDetector::new(
             "kalman-input",
-            corner,
+            PerWheel::from_fn(|w| match w.axle() {
+                Axle::Front => front,
+                Axle::Rear => rear,
+            }),
             self.feed,
+            vehicle.nominal_rolling_radius_m(),
             IndicatorTests {
                 tests: [test(self.gain), test(self.rate)],
                 votes: 2,

@@ -13,7 +13,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FilterParams {
-    /// The corner the filter models (the car's nominal values).
+    /// The corner the filter models: the car's, from the vehicle description
+    /// ([`KalmanInputParams::build_for`](crate::KalmanInputParams::build_for) sets it per
+    /// axle; not read from configuration).
+    #[serde(skip)]
     pub corner: QuarterCarParams,
     /// Pole of the road state, rad/s.
     pub road_pole_radps: f64,

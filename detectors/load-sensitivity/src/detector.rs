@@ -45,8 +45,8 @@ use itpms_core::inputs::{
 };
 use itpms_core::{
     Axle, DECISION_LEVEL, Detector, DrivenAxle, Error, Evidence, Hypothesis, Magnitude,
-    OperatingZone, SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext,
-    VehicleGeometry, VehicleSample, Wheel, WheelSet,
+    OperatingZone, RoadLoad, SignalId, SignalSet, StateReader, StateWriter, Unavailable,
+    VehicleContext, VehicleDescription, VehicleGeometry, VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -60,13 +60,16 @@ const INTERCEPT_JUMP_SIGMAS: f64 = 6.0;
 /// Number of regressors of the side-contrast model.
 const N: usize = 5;
 
-/// Parameters of [`LoadSensitivity`].
+/// Parameters of [`LoadSensitivity`]: its own tuning. The geometry, the road load and the
+/// slope decrease a deflated tyre gives on each axle (from the tyre model's load sensitivity
+/// at `design_loss`) are derived from the [`VehicleDescription`] by
+/// [`build_for`](Self::build_for); the slopes themselves are learned after a reset. The load
+/// shift is relative: the slope grows with the mass, so `load_shift` is the design added
+/// load as a share of the curb mass.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct LoadParams {
-    /// Vehicle geometry.
-    pub geometry: VehicleGeometry,
-    /// Speed and acceleration limits and the road-load model.
+    /// Speed and acceleration limits.
     pub limits: DrivingLimits,
     /// Length of a block, s of valid driving.
     pub block_s: f64,
@@ -91,11 +94,15 @@ pub struct LoadParams {
     pub low_friction_hold_s: f64,
     /// Relative slope change still taken as nominal (warm-up, a passenger), fraction.
     pub tolerance: f64,
-    /// Relative slope increase the load test is designed for (+300 kg is about +0.19).
+    /// Relative slope increase the load test is designed for (the lateral load transfer
+    /// grows with the mass: +300 kg on the default car is about +0.19).
     pub load_shift: f64,
-    /// Relative slope decrease the deflation test is designed for (-20 % pressure on both
-    /// tyres of an axle is about 0.11 with the default tyre).
-    pub deflation_shift: f64,
+    /// The share of their air the tyres of an axle have lost that the deflation test is
+    /// designed for (0.2: -20 %).
+    pub design_loss: f64,
+    /// The share of the slope decrease the tyre model gives at that loss that the deflation
+    /// test is designed for (about 0.11 with the default tyre, so 0.95 gives 0.10).
+    pub deflation_share: f64,
     /// Least block standard deviation of the side contrast, fraction of radius.
     pub sigma_floor: f64,
     /// CUSUM threshold of the detector's own decisions.
@@ -107,7 +114,6 @@ pub struct LoadParams {
 impl Default for LoadParams {
     fn default() -> Self {
         LoadParams {
-            geometry: VehicleGeometry::default(),
             limits: DrivingLimits {
                 min_speed_mps: 40.0 / 3.6,
                 max_accel_lat_mps2: 4.0,
@@ -124,7 +130,8 @@ impl Default for LoadParams {
             low_friction_hold_s: 600.0,
             tolerance: 0.05,
             load_shift: 0.15,
-            deflation_shift: 0.10,
+            design_loss: 0.2,
+            deflation_share: 0.95,
             sigma_floor: 1e-4,
             cusum_threshold: 25.0,
             test_driven_axle: false,
@@ -132,10 +139,59 @@ impl Default for LoadParams {
     }
 }
 
+/// What [`LoadSensitivity`] takes from the [`VehicleDescription`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LoadCar {
+    /// The geometry.
+    pub geometry: VehicleGeometry,
+    /// The road load.
+    pub road_load: RoadLoad,
+    /// Front and rear: the relative slope decrease the deflation test is designed for.
+    pub deflation_shift: [f64; 2],
+}
+
+impl LoadCar {
+    /// What `params` make of `vehicle`.
+    pub fn of(vehicle: &VehicleDescription, params: &LoadParams) -> Result<Self, Error> {
+        vehicle.check()?;
+        Error::check_range("design_loss", params.design_loss, 0.05, 0.5)?;
+        Error::check_range("deflation_share", params.deflation_share, 0.05, 2.0)?;
+        let mut deflation_shift = [0.0; 2];
+        for (shift, axle) in deflation_shift.iter_mut().zip([Axle::Front, Axle::Rear]) {
+            let tyre = vehicle.tyre(axle).check()?;
+            let p = vehicle.axle(axle).placard_pressure_kpa * 1e3;
+            let fall = 1.0
+                - tyre.load_sensitivity_m_per_n((1.0 - params.design_loss) * p)
+                    / tyre.load_sensitivity_m_per_n(p);
+            *shift = Error::check_range(
+                "deflation_shift",
+                params.deflation_share * fall,
+                params.tolerance + 1e-6,
+                0.9,
+            )?;
+        }
+        Ok(LoadCar {
+            geometry: vehicle.geometry().check()?,
+            road_load: vehicle.road_load(),
+            deflation_shift,
+        })
+    }
+}
+
 impl LoadParams {
-    /// Checks the parameters, naming the field in the error, and builds the detector.
+    /// Checks the parameters, naming the field in the error, and builds the detector for the
+    /// default vehicle.
     pub fn build(self) -> Result<LoadSensitivity, Error> {
-        self.geometry.check()?;
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<LoadSensitivity, Error> {
+        let car = LoadCar::of(vehicle, &self)?;
+        self.build_with(car)
+    }
+
+    fn build_with(self, car: LoadCar) -> Result<LoadSensitivity, Error> {
         self.limits.check()?;
         Error::check_range("block_s", self.block_s, 0.05, 60.0)?;
         Error::check_positive("learn_s", self.learn_s)?;
@@ -153,12 +209,6 @@ impl LoadParams {
         Error::check_range("low_friction_hold_s", self.low_friction_hold_s, 0.0, 1e6)?;
         Error::check_range("tolerance", self.tolerance, 0.0, 0.5)?;
         Error::check_range("load_shift", self.load_shift, self.tolerance + 1e-6, 2.0)?;
-        Error::check_range(
-            "deflation_shift",
-            self.deflation_shift,
-            self.tolerance + 1e-6,
-            0.9,
-        )?;
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let model = Rls::new(SVector::zeros(), 1.0, 1.0)?;
@@ -167,6 +217,7 @@ impl LoadParams {
             .zone(SignalSet::of(&[SignalId::WheelSpeed, SignalId::AccelLong]))?;
         Ok(LoadSensitivity {
             params: self,
+            car,
             zone,
             clock: TickClock::new(0.5),
             low_friction_until_s: f64::NEG_INFINITY,
@@ -270,6 +321,7 @@ pub struct LoadVerdict {
 #[derive(Clone, Debug)]
 pub struct LoadSensitivity {
     params: LoadParams,
+    car: LoadCar,
     zone: OperatingZone,
     clock: TickClock,
     low_friction_until_s: f64,
@@ -286,14 +338,15 @@ pub struct LoadSensitivity {
 
 /// Log-likelihood ratio of a relative slope change `x` (standard deviation `sd`) under added
 /// load (`+load_shift`) against deflation (`-deflation_shift`).
-fn load_versus_deflation(p: &LoadParams, x: f64, sd: f64) -> f64 {
-    let (hi, lo) = (p.load_shift, -p.deflation_shift);
+fn load_versus_deflation(p: &LoadParams, deflation_shift: f64, x: f64, sd: f64) -> f64 {
+    let (hi, lo) = (p.load_shift, -deflation_shift);
     (hi - lo) * (x - 0.5 * (hi + lo)) / (sd * sd)
 }
 
-/// Whether axle `index` (front 0, rear 1) is tested with parameters `p`.
-fn tested(p: &LoadParams, index: usize) -> bool {
-    let driven = match p.geometry.driven {
+/// Whether axle `index` (front 0, rear 1) of a car driven on `driven` is tested with
+/// parameters `p`.
+fn tested(p: &LoadParams, driven: DrivenAxle, index: usize) -> bool {
+    let driven = match driven {
         DrivenAxle::Front => index == 0,
         DrivenAxle::Rear => index == 1,
         DrivenAxle::All => false,
@@ -354,10 +407,11 @@ impl LoadSensitivity {
         self.axles
             .iter()
             .enumerate()
-            .filter(|(i, _)| tested(p, *i))
-            .map(|(_, a)| {
+            .filter(|(i, _)| tested(p, self.car.geometry.driven, *i))
+            .map(|(i, a)| {
                 let (x, sd) = a.change();
-                let llr = load_versus_deflation(p, x, sd);
+                let shift = self.car.deflation_shift.get(i).copied().unwrap_or(f64::NAN);
+                let llr = load_versus_deflation(p, shift, x, sd);
                 if llr.is_finite() { llr } else { 0.0 }
             })
             .sum()
@@ -421,7 +475,8 @@ impl LoadSensitivity {
         let p = &self.params;
         let enough = self.axles.iter().enumerate().all(|(i, a)| {
             let (k, sd) = a.slope();
-            !tested(p, i) || (a.residuals.n >= 30 && k > 0.0 && sd <= p.learn_slope_sd * k)
+            !tested(p, self.car.geometry.driven, i)
+                || (a.residuals.n >= 30 && k > 0.0 && sd <= p.learn_slope_sd * k)
         });
         if self.learned_s >= p.learn_s && enough {
             self.learned = true;
@@ -441,6 +496,8 @@ impl LoadSensitivity {
         time_s: f64,
     ) -> (f64, f64) {
         let p = self.params;
+        let car = self.car;
+        let deflation_shift = car.deflation_shift.get(i).copied().unwrap_or(f64::NAN);
         let Some(a) = self.axles.get_mut(i) else {
             return (0.0, 0.0);
         };
@@ -478,7 +535,7 @@ impl LoadSensitivity {
         }
         let (slope, _) = a.slope();
         // One block cannot move the test by more than a few design shifts.
-        let limit = 2.0 * (p.load_shift + p.deflation_shift);
+        let limit = 2.0 * (p.load_shift + deflation_shift);
         let x = (residual / (slope * a_y)).clamp(-limit, limit);
         let sd = sigma / libm::fabs(slope * a_y);
         if !(x.is_finite() && sd.is_finite() && sd > 0.0) {
@@ -487,15 +544,15 @@ impl LoadSensitivity {
         let forget = libm::exp(-elapsed_s / p.slope_memory_s);
         a.weight = forget * a.weight + 1.0 / (sd * sd);
         a.weighted_change = forget * a.weighted_change + x / (sd * sd);
-        if !tested(&p, i) {
+        if !tested(&p, car.geometry.driven, i) {
             return (0.0, 0.0);
         }
         let up = gaussian_shift_llr(x - p.tolerance, p.load_shift - p.tolerance, sd);
-        let down = gaussian_shift_llr(-x - p.tolerance, p.deflation_shift - p.tolerance, sd);
+        let down = gaussian_shift_llr(-x - p.tolerance, deflation_shift - p.tolerance, sd);
         a.up.update(up, time_s);
         a.down.update(down, time_s);
         // What `discrimination` sums, block by block.
-        (load_versus_deflation(&p, x, sd), down)
+        (load_versus_deflation(&p, deflation_shift, x, sd), down)
     }
 }
 
@@ -529,12 +586,12 @@ impl Detector for LoadSensitivity {
         let standstill = Wheel::ALL.iter().all(|&w| {
             sample.wheel_speed_radps[w]
                 .finite()
-                .is_some_and(|o| libm::fabs(o) * p.geometry.nominal_rolling_radius_m < 0.5)
+                .is_some_and(|o| libm::fabs(o) * self.car.geometry.nominal_rolling_radius_m < 0.5)
         });
         if standstill {
             self.stopped_since_s.get_or_insert(sample.time_s);
         }
-        let inputs = match WheelInputs::read(sample, &p.geometry, p.limits.min_speed_mps) {
+        let inputs = match WheelInputs::read(sample, &self.car.geometry, p.limits.min_speed_mps) {
             Ok(i) => i,
             Err(reason) => return Evidence::unavailable(reason),
         };
@@ -554,7 +611,7 @@ impl Detector for LoadSensitivity {
             .accel_lat_mps2
             .finite()
             .unwrap_or(v * inputs.yaw_radps);
-        let a_t = p.limits.tractive_accel_mps2(a_x, v);
+        let a_t = self.car.road_load.tractive_accel_mps2(a_x, v);
         if sample.abs_active.get() == Some(true) || sample.esc_active.get() == Some(true) {
             self.low_friction_until_s = sample.time_s + p.low_friction_hold_s;
         }
@@ -639,7 +696,7 @@ impl Detector for LoadSensitivity {
     }
 
     fn reset(&mut self) {
-        if let Ok(fresh) = LoadParams::build(self.params) {
+        if let Ok(fresh) = self.params.build_with(self.car) {
             *self = fresh;
         }
     }

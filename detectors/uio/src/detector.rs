@@ -5,7 +5,7 @@ use itpms_core::decision::ShiftParams;
 use itpms_core::frames::{
     CornerData, CornerIndicators, FeedParams, IndicatorDetector, IndicatorTests,
 };
-use itpms_core::{Error, VehicleSample};
+use itpms_core::{Axle, Error, PerWheel, VehicleDescription, VehicleSample};
 use serde::{Deserialize, Serialize};
 
 use crate::indicators::{Bands, IndicatorWindow, WindowIndicators};
@@ -102,13 +102,30 @@ impl UioParams {
         })
     }
 
-    /// Checks the parameters and builds the detector.
+    /// Checks the parameters and builds the detector for the default vehicle.
     pub fn build(self) -> Result<Uio, Error> {
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`: each corner's observer
+    /// inverts the vehicle's corner of its axle.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<Uio, Error> {
+        vehicle.check()?;
         self.check()?;
+        let corner = |axle| {
+            let mut p = self;
+            p.observer.corner = vehicle.corner(axle);
+            UioCorner::new(&p, DEFAULT_RATE_HZ, false)
+        };
+        let (front, rear) = (corner(Axle::Front)?, corner(Axle::Rear)?);
         IndicatorDetector::new(
             "uio",
-            UioCorner::new(&self, DEFAULT_RATE_HZ, false)?,
+            PerWheel::from_fn(|w| match w.axle() {
+                Axle::Front => front,
+                Axle::Rear => rear,
+            }),
             self.feed,
+            vehicle.nominal_rolling_radius_m(),
             IndicatorTests {
                 tests: self.tests(),
                 votes: 2,

@@ -37,7 +37,10 @@ use serde::{Deserialize, Serialize};
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ObserverParams {
-    /// The corner the observer inverts (the car's nominal values).
+    /// The corner the observer inverts: the car's, from the vehicle description
+    /// ([`UioParams::build_for`](crate::UioParams::build_for) sets it per axle; not read from
+    /// configuration).
+    #[serde(skip)]
     pub corner: QuarterCarParams,
     /// Where the double zero at the origin is moved, rad/s: the reconstruction forgets the
     /// road below it (and the accelerometer's bias and drift).

@@ -5,7 +5,7 @@
 
 use itpms_core::{Detector, RoadClass, VehicleContext, Wheel, WheelSet};
 use itpms_sim::harness::road_input::{
-    chassis_fault_free_suite, chassis_tyre_stiffness_suite, corner_off_the_car,
+    chassis_fault_free_suite, chassis_tyre_stiffness_suite, vehicle_off_the_car,
 };
 use itpms_sim::{Cycle, Fault, FaultKind, SimConfig, Simulator};
 use itpms_uio::{Uio, UioParams};
@@ -93,19 +93,20 @@ fn make() -> Uio {
     UioParams::default().build().unwrap()
 }
 
-/// The car's corner is not the configured one (`corner_off_the_car`: spring +20 %, damper
-/// -20 %, tyre -10 %, masses +15 %): what is learned after the reset absorbs it; the same
+/// The car's corner is not the described one (`vehicle_off_the_car`: springs +20 %,
+/// dampers -20 %, tyres -10 %, masses +15 %): what is learned after the reset absorbs it; the same
 /// acceptance figures.
 #[test]
 #[ignore = "Monte Carlo: 40 drives of 41 min and 20 h; cargo test --release -- --include-ignored"]
 fn a_corner_off_the_configured_one() {
-    let mut p = UioParams::default();
-    p.observer.corner = corner_off_the_car();
+    let p = UioParams::default();
+    let described = vehicle_off_the_car();
     let name = "uio, configured corner off the car's";
-    let (share, early) = chassis_tyre_stiffness_suite(name, || p.build().unwrap(), |d| d.alarm());
+    let (share, early) =
+        chassis_tyre_stiffness_suite(name, || p.build_for(&described).unwrap(), |d| d.alarm());
     let false_alarms = chassis_fault_free_suite(
         name,
-        || p.build().unwrap(),
+        || p.build_for(&described).unwrap(),
         |d| d.alarm(),
         |d| format!("votes {:?}", d.votes()),
     );

@@ -7,7 +7,7 @@ use itpms_core::inputs::TickClock;
 use itpms_core::{
     ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
     OperatingZone, PerWheel, Signal, SignalId, SignalSet, StateReader, StateWriter, Trapezoid,
-    Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet,
+    Unavailable, VehicleContext, VehicleDescription, VehicleSample, Wheel, WheelSet,
 };
 use serde::{Deserialize, Serialize};
 
@@ -26,19 +26,22 @@ fn band_of(speed_mps: f64) -> usize {
         .unwrap_or(SPEED_BANDS_MPS.len() - 1)
 }
 
-/// Parameters of [`WheelSpectrum`].
+/// Parameters of [`WheelSpectrum`]: its own tuning. The rolling radius, the band searched and
+/// what a deflated tyre does to the resonance (from the description's torsional mode: its
+/// frequency and the share of its stiffness the air carries) are derived from the
+/// [`VehicleDescription`] by [`build_for`](Self::build_for); see [`SpectrumCar`]. The
+/// reference resonance of each wheel is learned after a reset.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SpectrumParams {
-    /// Rolling radius used to turn wheel speed into vehicle speed, m.
-    pub nominal_rolling_radius_m: f64,
     /// Lowest speed used, m/s.
     pub min_speed_mps: f64,
     /// Highest speed used, m/s: above it the rotation harmonics of the encoder's tooth errors
     /// reach the resonance band.
     pub max_speed_mps: f64,
-    /// Lowest frequency searched, Hz.
-    pub band_low_hz: f64,
+    /// How far below the tyres' torsional resonance the band searched starts, Hz (17: from
+    /// 28 Hz for the default tyre's 45 Hz).
+    pub band_below_hz: f64,
     /// Bin spacing, Hz.
     pub bin_hz: f64,
     /// Number of bins.
@@ -55,15 +58,17 @@ pub struct SpectrumParams {
     pub mask_half_width_hz: f64,
     /// Learning estimates further than this from the running reference are left out, Hz.
     pub outlier_hz: f64,
-    /// Resonance drop the test is designed for, Hz.
-    pub shift_hz: f64,
-    /// Resonance drop still taken as nominal, Hz.
-    pub tolerance_hz: f64,
+    /// The share of its air a tyre has lost that the test is designed for (0.2: -20 %).
+    pub design_loss: f64,
+    /// The share of the resonance drop the torsional mode's model gives at that loss that
+    /// the test is designed for (the spectral peak of the road-excited mode moves less than
+    /// the mode: 0.65 gives 1.5 Hz of the default tyre's 2.3 Hz).
+    pub shift_share: f64,
+    /// The share of the designed drop still taken as nominal (0.2: 0.3 Hz on the default
+    /// tyre).
+    pub tolerance_share: f64,
     /// Least standard deviation of one estimate, Hz.
     pub sigma_floor_hz: f64,
-    /// Relative resonance change per relative pressure change (0.25 for a mode whose
-    /// stiffness is half pressure-borne).
-    pub frequency_per_pressure: f64,
     /// CUSUM threshold of the detector's own decision.
     pub cusum_threshold: f64,
 }
@@ -71,10 +76,9 @@ pub struct SpectrumParams {
 impl Default for SpectrumParams {
     fn default() -> Self {
         SpectrumParams {
-            nominal_rolling_radius_m: 0.3095,
             min_speed_mps: 40.0 / 3.6,
             max_speed_mps: 140.0 / 3.6,
-            band_low_hz: 28.0,
+            band_below_hz: 17.0,
             bin_hz: 0.5,
             bins: 81,
             block_s: 2.0,
@@ -83,19 +87,70 @@ impl Default for SpectrumParams {
             min_prominence: 3.0,
             mask_half_width_hz: 1.0,
             outlier_hz: 3.0,
-            shift_hz: 1.5,
-            tolerance_hz: 0.3,
+            design_loss: 0.2,
+            shift_share: 0.65,
+            tolerance_share: 0.2,
             sigma_floor_hz: 0.5,
-            frequency_per_pressure: 0.25,
             cusum_threshold: 12.0,
         }
     }
 }
 
+/// What [`WheelSpectrum`] takes from the [`VehicleDescription`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpectrumCar {
+    /// Rolling radius used to turn wheel speed into vehicle speed, m.
+    pub nominal_rolling_radius_m: f64,
+    /// Lowest frequency searched, Hz.
+    pub band_low_hz: f64,
+    /// Resonance drop the test is designed for, Hz.
+    pub shift_hz: f64,
+    /// Resonance drop still taken as nominal, Hz.
+    pub tolerance_hz: f64,
+    /// Relative resonance change per relative pressure change (0.26 for a mode whose
+    /// stiffness is half pressure-borne).
+    pub frequency_per_pressure: f64,
+}
+
+impl SpectrumCar {
+    /// What `params` make of `vehicle`.
+    pub fn of(vehicle: &VehicleDescription, params: &SpectrumParams) -> Result<Self, Error> {
+        vehicle.check()?;
+        Error::check_range("design_loss", params.design_loss, 0.05, 0.5)?;
+        Error::check_range("shift_share", params.shift_share, 0.05, 2.0)?;
+        Error::check_range("tolerance_share", params.tolerance_share, 0.0, 0.9)?;
+        let torsion = vehicle.torsion;
+        let fall = -torsion.frequency_change(1.0 - params.design_loss);
+        let shift_hz = params.shift_share * torsion.frequency_hz * fall;
+        Ok(SpectrumCar {
+            nominal_rolling_radius_m: vehicle.nominal_rolling_radius_m(),
+            band_low_hz: Error::check_positive(
+                "band_low_hz",
+                torsion.frequency_hz - params.band_below_hz,
+            )?,
+            shift_hz: Error::check_positive("shift_hz", shift_hz)?,
+            tolerance_hz: params.tolerance_share * shift_hz,
+            frequency_per_pressure: Error::check_positive(
+                "frequency_per_pressure",
+                fall / params.design_loss,
+            )?,
+        })
+    }
+}
+
 impl SpectrumParams {
-    /// Checks the parameters and builds the detector.
+    /// Checks the parameters and builds the detector for the default vehicle.
     pub fn build(self) -> Result<WheelSpectrum, Error> {
-        Error::check_positive("nominal_rolling_radius_m", self.nominal_rolling_radius_m)?;
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<WheelSpectrum, Error> {
+        let car = SpectrumCar::of(vehicle, &self)?;
+        self.build_with(car)
+    }
+
+    fn build_with(self, car: SpectrumCar) -> Result<WheelSpectrum, Error> {
         Error::check_positive("min_speed_mps", self.min_speed_mps)?;
         Error::check_range(
             "max_speed_mps",
@@ -103,7 +158,6 @@ impl SpectrumParams {
             self.min_speed_mps,
             100.0,
         )?;
-        Error::check_positive("band_low_hz", self.band_low_hz)?;
         Error::check_positive("bin_hz", self.bin_hz)?;
         if self.bins < 5 {
             return Err(Error::InvalidParameter {
@@ -123,10 +177,7 @@ impl SpectrumParams {
         Error::check_positive("min_prominence", self.min_prominence)?;
         Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
         Error::check_positive("outlier_hz", self.outlier_hz)?;
-        Error::check_range("tolerance_hz", self.tolerance_hz, 0.0, 20.0)?;
-        Error::check_range("shift_hz", self.shift_hz, self.tolerance_hz + 1e-6, 50.0)?;
         Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
-        Error::check_positive("frequency_per_pressure", self.frequency_per_pressure)?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let zone = OperatingZone::new()
             .with_range(
@@ -144,9 +195,10 @@ impl SpectrumParams {
             ]))
             .with_braking_factor(0.0)
             .with_slipping_factor(0.0);
-        let channel = Channel::new(&self, 1000.0);
+        let channel = Channel::new(&self, &car, 1000.0);
         Ok(WheelSpectrum {
             params: self,
+            car,
             zone,
             clock: TickClock::new(0.5),
             sample_rate_hz: 1000.0,
@@ -169,14 +221,14 @@ struct Channel {
 }
 
 impl Channel {
-    fn new(p: &SpectrumParams, fs: f64) -> Self {
-        let decimator = Self::decimator(p, fs);
+    fn new(p: &SpectrumParams, car: &SpectrumCar, fs: f64) -> Self {
+        let decimator = Self::decimator(p, car, fs);
         let fs = decimator.output_rate_hz();
         Channel {
             decimator,
             high_pass: [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)],
             bank: GoertzelBank::new(
-                p.band_low_hz,
+                car.band_low_hz,
                 p.bin_hz,
                 usize::from(p.bins),
                 fs,
@@ -185,8 +237,8 @@ impl Channel {
         }
     }
 
-    fn decimator(p: &SpectrumParams, fs: f64) -> Decimator {
-        let band_high_hz = p.band_low_hz + f64::from(p.bins.saturating_sub(1)) * p.bin_hz;
+    fn decimator(p: &SpectrumParams, car: &SpectrumCar, fs: f64) -> Decimator {
+        let band_high_hz = car.band_low_hz + f64::from(p.bins.saturating_sub(1)) * p.bin_hz;
         Decimator::new(band_high_hz, fs)
     }
 
@@ -195,8 +247,8 @@ impl Channel {
     }
 
     /// Retunes to a new input sampling rate in place.
-    fn retune(&mut self, p: &SpectrumParams, fs: f64) {
-        self.decimator = Self::decimator(p, fs);
+    fn retune(&mut self, p: &SpectrumParams, car: &SpectrumCar, fs: f64) {
+        self.decimator = Self::decimator(p, car, fs);
         let fs = self.decimator.output_rate_hz();
         self.high_pass = [Biquad::high_pass(20.0, fs), Biquad::high_pass(20.0, fs)];
         self.bank.retune(fs, Self::block_len(p, fs));
@@ -248,6 +300,7 @@ impl Learned {
 #[derive(Clone, Debug)]
 pub struct WheelSpectrum {
     params: SpectrumParams,
+    car: SpectrumCar,
     zone: OperatingZone,
     clock: TickClock,
     sample_rate_hz: f64,
@@ -345,7 +398,7 @@ impl Detector for WheelSpectrum {
                 }
             }
         }
-        let speed = 0.25 * sum * p.nominal_rolling_radius_m;
+        let speed = 0.25 * sum * self.car.nominal_rolling_radius_m;
         let blocks = sample.wheel_speed_high_rate;
         let mut rate = f64::NAN;
         for w in Wheel::ALL {
@@ -376,8 +429,9 @@ impl Detector for WheelSpectrum {
         if (rate / self.sample_rate_hz - 1.0).abs() > 1e-6 {
             // A new sampling rate: retune the filters for it (nothing is allocated).
             self.sample_rate_hz = rate;
+            let car = self.car;
             for (_, c) in self.channels.iter_mut() {
-                c.retune(&p, rate);
+                c.retune(&p, &car, rate);
             }
         }
         self.window_speed.0 += speed;
@@ -438,20 +492,21 @@ impl Detector for WheelSpectrum {
             let sigma = reference.sd().max(p.sigma_floor_hz);
             // A drop, clipped so that one odd window cannot decide.
             let drop = (reference.mean - f).clamp(-4.0 * sigma, 4.0 * sigma);
-            let llr = gaussian_shift_llr(drop - p.tolerance_hz, p.shift_hz - p.tolerance_hz, sigma);
+            let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
+            let llr = gaussian_shift_llr(drop - tolerance, shift - tolerance, sigma);
             self.cusum[w].update(llr, sample.time_s);
             e.add(
                 w,
                 Hypothesis::Deflation,
                 llr * DECISION_LEVEL / p.cusum_threshold,
             );
-            let relative = -drop / reference.mean / p.frequency_per_pressure;
+            let relative = -drop / reference.mean / self.car.frequency_per_pressure;
             e.set_magnitude(
                 w,
                 Hypothesis::Deflation,
                 Magnitude {
                     relative_change: relative,
-                    sd: sigma / reference.mean / p.frequency_per_pressure,
+                    sd: sigma / reference.mean / self.car.frequency_per_pressure,
                 },
             );
         }
@@ -463,7 +518,7 @@ impl Detector for WheelSpectrum {
     }
 
     fn reset(&mut self) {
-        if let Ok(fresh) = self.params.build() {
+        if let Ok(fresh) = self.params.build_with(self.car) {
             *self = fresh;
         }
     }
@@ -549,9 +604,9 @@ impl Detector for WheelSpectrum {
         next.cusum = cusum;
         if (rate / next.sample_rate_hz - 1.0).abs() > 1e-6 {
             next.sample_rate_hz = rate;
-            let p = next.params;
+            let (p, car) = (next.params, next.car);
             for (_, c) in next.channels.iter_mut() {
-                c.retune(&p, rate);
+                c.retune(&p, &car, rate);
             }
         }
         next.interrupt();

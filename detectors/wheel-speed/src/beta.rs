@@ -18,8 +18,8 @@ use itpms_core::{
 };
 use serde::{Deserialize, Serialize};
 
-use itpms_core::VehicleGeometry;
 use itpms_core::inputs::{BlockTimer, Welford, WheelInputs, steady_driving_zone};
+use itpms_core::{Axle, VehicleDescription, VehicleGeometry};
 
 /// The inflation measure of eq 5.102: `|(w_FL + w_RR) - (w_FR + w_RL)| / mean(w)`.
 ///
@@ -39,12 +39,12 @@ pub fn signed_beta(omega: &PerWheel<f64>) -> f64 {
     ((omega.fl + omega.rr) - (omega.fr + omega.rl)) / omega.mean()
 }
 
-/// Parameters of [`BetaComparator`].
+/// Parameters of [`BetaComparator`]: its own tuning. The geometry and the beta shift a
+/// deflated tyre gives on this car are derived from the [`VehicleDescription`] by
+/// [`build_for`](Self::build_for).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct BetaParams {
-    /// Vehicle geometry.
-    pub geometry: VehicleGeometry,
     /// Divide out the cornering geometry (yaw rate or steering angle).
     pub compensate_cornering: bool,
     /// Lowest speed used, m/s.
@@ -57,8 +57,12 @@ pub struct BetaParams {
     pub learn_s: f64,
     /// Length of the blocks evidence is computed on, s of valid driving.
     pub block_s: f64,
-    /// Shift of signed beta the test is designed for (a -20 % tyre gives about 0.005).
-    pub shift: f64,
+    /// The share of its air a tyre has lost that the test is designed for (0.2: -20 %).
+    pub design_loss: f64,
+    /// The shift of signed beta the test is designed for, as a share of the smaller of the
+    /// two axles' radius decreases at that loss (a tyre's radius decrease is its wheel's
+    /// beta: 0.49 % for a -20 % tyre on the default car, so 0.7 gives 0.0034).
+    pub shift_share: f64,
     /// Least block standard deviation assumed (slow biases the blocks do not show).
     pub sigma_floor: f64,
     /// CUSUM threshold of the detector's own decision.
@@ -68,14 +72,14 @@ pub struct BetaParams {
 impl Default for BetaParams {
     fn default() -> Self {
         BetaParams {
-            geometry: VehicleGeometry::default(),
             compensate_cornering: true,
             min_speed_mps: 30.0 / 3.6,
             max_accel_long_mps2: 1.5,
             max_accel_lat_mps2: 3.0,
             learn_s: 180.0,
             block_s: 1.0,
-            shift: 0.0035,
+            design_loss: 0.2,
+            shift_share: 0.7,
             sigma_floor: 0.0008,
             cusum_threshold: 60.0,
         }
@@ -83,15 +87,27 @@ impl Default for BetaParams {
 }
 
 impl BetaParams {
-    /// Checks the parameters and builds the detector.
+    /// Checks the parameters and builds the detector for the default vehicle.
     pub fn build(self) -> Result<BetaComparator, Error> {
-        self.geometry.check()?;
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<BetaComparator, Error> {
+        vehicle.check()?;
+        let geometry = vehicle.geometry().check()?;
+        Error::check_range("design_loss", self.design_loss, 0.05, 0.5)?;
+        Error::check_range("shift_share", self.shift_share, 0.05, 2.0)?;
+        let decrease = [Axle::Front, Axle::Rear]
+            .map(|a| -vehicle.radius_change(a, 1.0 - self.design_loss))
+            .into_iter()
+            .fold(f64::INFINITY, f64::min);
         Error::check_positive("min_speed_mps", self.min_speed_mps)?;
         Error::check_positive("max_accel_long_mps2", self.max_accel_long_mps2)?;
         Error::check_positive("max_accel_lat_mps2", self.max_accel_lat_mps2)?;
         Error::check_positive("learn_s", self.learn_s)?;
         Error::check_range("block_s", self.block_s, 0.05, 60.0)?;
-        Error::check_positive("shift", self.shift)?;
+        let shift = Error::check_positive("shift", self.shift_share * decrease)?;
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let zone = steady_driving_zone(
@@ -102,6 +118,8 @@ impl BetaParams {
         )?;
         Ok(BetaComparator {
             params: self,
+            geometry,
+            shift,
             zone,
             clock: TickClock::new(0.5),
             learned_s: 0.0,
@@ -119,6 +137,9 @@ impl BetaParams {
 #[derive(Clone, Debug)]
 pub struct BetaComparator {
     params: BetaParams,
+    geometry: VehicleGeometry,
+    /// The shift of signed beta the test is designed for on this car.
+    shift: f64,
     zone: OperatingZone,
     clock: TickClock,
     learned_s: f64,
@@ -189,7 +210,7 @@ impl Detector for BetaComparator {
                 return Evidence::unavailable(reason);
             }
         }
-        let inputs = match WheelInputs::read(sample, &p.geometry, p.min_speed_mps) {
+        let inputs = match WheelInputs::read(sample, &self.geometry, p.min_speed_mps) {
             Ok(i) => i,
             Err(reason) => return Evidence::unavailable(reason),
         };
@@ -232,7 +253,7 @@ impl Detector for BetaComparator {
         let sigma = self.sigma();
         let mut e = Evidence::available(1.0);
         for (k, (diagonal, sign)) in DIAGONALS.into_iter().zip([1.0, -1.0]).enumerate() {
-            let llr = gaussian_shift_llr(sign * x, p.shift, sigma);
+            let llr = gaussian_shift_llr(sign * x, self.shift, sigma);
             if let Some(c) = self.cusum.get_mut(k) {
                 c.update(llr, sample.time_s);
             }

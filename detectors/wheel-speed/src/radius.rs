@@ -47,8 +47,8 @@ use itpms_core::{
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use itpms_core::VehicleGeometry;
 use itpms_core::inputs::{BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long};
+use itpms_core::{RoadLoad, VehicleDescription, VehicleGeometry};
 
 /// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
 const AXLE_FLOOR: f64 = 0.001;
@@ -67,13 +67,14 @@ const TRUSTED_LAT_MPS2: f64 = 2.0;
 /// 0.1 s at the usual 12 ms tick.
 const TICK_CORRELATION: f64 = 8.0;
 
-/// Parameters of [`RadiusDeviation`].
+/// Parameters of [`RadiusDeviation`]: its own tuning. What depends on the car (the geometry,
+/// the road load, the dry-road slip slope, and on each axle the radius decrease of a tyre
+/// that lost `design_loss` of its air at its static load) is derived from the
+/// [`VehicleDescription`] by [`build_for`](Self::build_for); see [`RadiusCar`].
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RadiusParams {
-    /// Vehicle geometry.
-    pub geometry: VehicleGeometry,
-    /// Speed and acceleration limits and the road-load model.
+    /// Speed and acceleration limits.
     pub limits: DrivingLimits,
     /// Valid driving time to learn the tyres after a reset, s.
     pub learn_s: f64,
@@ -88,11 +89,11 @@ pub struct RadiusParams {
     pub low_friction_hold_s: f64,
     /// Excess slip of the driven axle that means low friction (fraction).
     pub slip_limit: f64,
-    /// Slip slope of the driven axle on a dry road, per m/s^2 of tractive acceleration (the
-    /// axle contrast's change; about `1 / (g x driven axle's load share x normalised
-    /// longitudinal slip stiffness)`, 0.010-0.015 for a passenger car). A learned slope
-    /// steeper than this means the tyres were learned on a low-friction road.
-    pub dry_slip_slope_per_mps2: f64,
+    /// How much steeper than the car's dry-road slip slope (the driven axle's slip per m/s^2
+    /// of tractive acceleration, `1 / (C g share)` from the description's slip stiffness and
+    /// weight split: 0.012 on the default car) a learned slope may be and still count as dry.
+    /// A steeper one means the tyres were learned on a low-friction road.
+    pub dry_slip_margin: f64,
     /// How far the slip slope may stray from the learned one without the detector noticing,
     /// as a fraction of the learned slope's excess over the dry one: on snow and ice the slip
     /// moves with the friction, which changes along the road by as much as itself, and at
@@ -102,17 +103,18 @@ pub struct RadiusParams {
     pub slip_slope_spread: f64,
     /// Length of the evidence blocks, s of valid driving.
     pub block_s: f64,
-    /// Radius decrease still taken as nominal: load, warm-up and model error (fraction;
-    /// 0.002 is about -8 % pressure or 120 kg on one corner).
-    pub tolerance: f64,
-    /// Radius decrease the test is designed for (fraction; 0.005 is about -20 % pressure).
-    pub shift: f64,
+    /// The share of its air a tyre has lost that the test is designed for (0.2: -20 %): on
+    /// each axle it looks for the radius decrease the tyre model gives at that loss and the
+    /// axle's static load (0.49 % on the default car; less on a lightly loaded axle, much
+    /// less on run-flat tyres).
+    pub design_loss: f64,
+    /// The share of that decrease still taken as nominal: load, warm-up and model error
+    /// (0.4: 0.2 % on the default car, about -8 % pressure).
+    pub tolerance_share: f64,
     /// Least block standard deviation assumed, fraction of radius.
     pub sigma_floor: f64,
     /// Time constant of the smoothed radius estimates, s.
     pub smoothing_s: f64,
-    /// Relative radius change per relative pressure change (0.025: -0.5 % at -20 %).
-    pub radius_per_pressure: f64,
     /// Use GPS speed for the absolute radius when it is available.
     pub use_gps: bool,
     /// Time constant of the GPS absolute-radius estimate, s.
@@ -126,21 +128,19 @@ pub struct RadiusParams {
 impl Default for RadiusParams {
     fn default() -> Self {
         RadiusParams {
-            geometry: VehicleGeometry::default(),
             limits: DrivingLimits::default(),
             learn_s: 600.0,
             axle_memory_s: 60.0,
             axle_max_traction_mps2: 0.6,
             low_friction_hold_s: 600.0,
             slip_limit: 0.01,
-            dry_slip_slope_per_mps2: 0.015,
+            dry_slip_margin: 1.25,
             slip_slope_spread: 1.0,
             block_s: 1.0,
-            tolerance: 0.002,
-            shift: 0.005,
+            design_loss: 0.2,
+            tolerance_share: 0.4,
             sigma_floor: 0.0008,
             smoothing_s: 120.0,
-            radius_per_pressure: 0.025,
             use_gps: true,
             gps_smoothing_s: 300.0,
             gps_min_fixes: 600,
@@ -149,29 +149,76 @@ impl Default for RadiusParams {
     }
 }
 
+/// What [`RadiusDeviation`] takes from the [`VehicleDescription`], derived through the tyre
+/// and vehicle models.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiusCar {
+    /// The geometry (wheelbase, tracks, steering, the ECU's rolling radius, driven axle).
+    pub geometry: VehicleGeometry,
+    /// The road load that, with the longitudinal acceleration, makes the tractive
+    /// acceleration.
+    pub road_load: RoadLoad,
+    /// Slip slope of the driven axle on a dry road (with the margin), per m/s^2.
+    pub dry_slip_slope_per_mps2: f64,
+    /// Per wheel, the radius decrease the test is designed for (fraction).
+    pub shift: PerWheel<f64>,
+    /// Per wheel, the radius decrease still taken as nominal (fraction).
+    pub tolerance: PerWheel<f64>,
+    /// Per wheel, the relative radius change per relative pressure change.
+    pub radius_per_pressure: PerWheel<f64>,
+}
+
+impl RadiusCar {
+    /// What `params` make of `vehicle`.
+    pub fn of(vehicle: &VehicleDescription, params: &RadiusParams) -> Result<Self, Error> {
+        vehicle.check()?;
+        Error::check_range("design_loss", params.design_loss, 0.05, 0.5)?;
+        Error::check_range("tolerance_share", params.tolerance_share, 0.0, 0.9)?;
+        Error::check_range("dry_slip_margin", params.dry_slip_margin, 0.5, 10.0)?;
+        let shift =
+            PerWheel::from_fn(|w| -vehicle.radius_change(w.axle(), 1.0 - params.design_loss));
+        for (_, s) in shift.iter() {
+            if !(s.is_finite() && *s > 0.0) {
+                return Err(Error::InvalidModel {
+                    model: "radius-deviation",
+                    reason: "the tyre model gives no radius decrease at the design loss",
+                });
+            }
+        }
+        Ok(RadiusCar {
+            geometry: vehicle.geometry().check()?,
+            road_load: vehicle.road_load(),
+            dry_slip_slope_per_mps2: params.dry_slip_margin * vehicle.dry_slip_per_mps2(),
+            tolerance: shift.map(|s| params.tolerance_share * s),
+            radius_per_pressure: shift.map(|s| s / params.design_loss),
+            shift,
+        })
+    }
+}
+
 impl RadiusParams {
-    /// Checks the parameters and builds the detector.
+    /// Checks the parameters and builds the detector for the default vehicle.
     pub fn build(self) -> Result<RadiusDeviation, Error> {
-        self.geometry.check()?;
+        self.build_for(&VehicleDescription::default())
+    }
+
+    /// Checks the parameters and builds the detector for `vehicle`.
+    pub fn build_for(self, vehicle: &VehicleDescription) -> Result<RadiusDeviation, Error> {
+        let car = RadiusCar::of(vehicle, &self)?;
+        self.build_with(car)
+    }
+
+    fn build_with(self, car: RadiusCar) -> Result<RadiusDeviation, Error> {
         self.limits.check()?;
         Error::check_positive("learn_s", self.learn_s)?;
         Error::check_positive("axle_memory_s", self.axle_memory_s)?;
         Error::check_positive("axle_max_traction_mps2", self.axle_max_traction_mps2)?;
         Error::check_range("low_friction_hold_s", self.low_friction_hold_s, 0.0, 1e6)?;
         Error::check_positive("slip_limit", self.slip_limit)?;
-        Error::check_range(
-            "dry_slip_slope_per_mps2",
-            self.dry_slip_slope_per_mps2,
-            0.0,
-            1.0,
-        )?;
         Error::check_range("slip_slope_spread", self.slip_slope_spread, 0.0, 10.0)?;
         Error::check_range("block_s", self.block_s, 0.05, 60.0)?;
-        Error::check_range("tolerance", self.tolerance, 0.0, 0.05)?;
-        Error::check_range("shift", self.shift, self.tolerance + 1e-6, 0.1)?;
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         Error::check_positive("smoothing_s", self.smoothing_s)?;
-        Error::check_positive("radius_per_pressure", self.radius_per_pressure)?;
         Error::check_positive("gps_smoothing_s", self.gps_smoothing_s)?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
@@ -181,6 +228,7 @@ impl RadiusParams {
             .zone(SignalSet::of(&[SignalId::WheelSpeed, SignalId::AccelLong]))?;
         Ok(RadiusDeviation {
             params: self,
+            car,
             zone,
             clock: TickClock::new(0.5),
             learned_s: 0.0,
@@ -217,6 +265,7 @@ impl RadiusParams {
 #[derive(Clone, Debug)]
 pub struct RadiusDeviation {
     params: RadiusParams,
+    car: RadiusCar,
     zone: OperatingZone,
     clock: TickClock,
     learned_s: f64,
@@ -314,13 +363,13 @@ impl RadiusDeviation {
     /// Estimated relative pressure change of each wheel (-0.2 = 20 % less).
     pub fn pressure_change(&self) -> PerWheel<f64> {
         self.radius_change()
-            .map(|r| r / self.params.radius_per_pressure)
+            .map_with_wheel(|w, r| r / self.car.radius_per_pressure[w])
     }
 
     /// What is added to a relative residual to make it a radius change.
     fn offset(&self) -> f64 {
         if self.absolute() {
-            let [a, b] = self.params.geometry.reference_wheels();
+            let [a, b] = self.car.geometry.reference_wheels();
             self.gps_dev - 0.5 * (self.smoothed[a] + self.smoothed[b])
         } else {
             -Wheel::ALL
@@ -369,6 +418,7 @@ impl Detector for RadiusDeviation {
 
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         let p = self.params;
+        let car = self.car;
         if let Err(reason) = self.clock.advance(sample.time_s) {
             if reason == Unavailable::TimeGap {
                 self.block.forget();
@@ -376,7 +426,7 @@ impl Detector for RadiusDeviation {
             }
             return Evidence::unavailable(reason);
         }
-        let inputs = match WheelInputs::read(sample, &p.geometry, p.limits.min_speed_mps) {
+        let inputs = match WheelInputs::read(sample, &car.geometry, p.limits.min_speed_mps) {
             Ok(i) => i,
             Err(reason) => return Evidence::unavailable(reason),
         };
@@ -386,7 +436,7 @@ impl Detector for RadiusDeviation {
         };
         let v = inputs.speed_mps;
         let a_y = v * inputs.yaw_radps;
-        let a_t = p.limits.tractive_accel_mps2(a_x, v);
+        let a_t = car.road_load.tractive_accel_mps2(a_x, v);
         // Slip control means low friction: the driven wheels' slip stops following the
         // learned slope for a while.
         if sample.abs_active.get() == Some(true) || sample.esc_active.get() == Some(true) {
@@ -421,7 +471,7 @@ impl Detector for RadiusDeviation {
         let dt = self.block.tick(sample.time_s);
 
         // GPS: absolute radius of the reference wheels against the speed over ground.
-        let [ra, rb] = p.geometry.reference_wheels();
+        let [ra, rb] = car.geometry.reference_wheels();
         let gps_log = sample
             .gps_speed_mps
             .finite()
@@ -536,7 +586,7 @@ impl Detector for RadiusDeviation {
         // What a slip slope off by `slip_slope_spread` of the learned one's low-friction part
         // would explain at this traction is not taken as a radius difference between axles.
         let low_friction_slope =
-            (libm::fabs(self.slope_baseline) - p.dry_slip_slope_per_mps2).max(0.0);
+            (libm::fabs(self.slope_baseline) - car.dry_slip_slope_per_mps2).max(0.0);
         let slip_band = p.slip_slope_spread * low_friction_slope * traction_rms;
         let axle_radius =
             libm::copysign((libm::fabs(axle_change) - slip_band).max(0.0), axle_change);
@@ -585,7 +635,8 @@ impl Detector for RadiusDeviation {
                 libm::sqrt((0.25 * side_var + 0.25 * axle_var).max(within)).max(p.sigma_floor);
             let decrease = -(block_mean[w] + offset);
             // Decrease `shift` against the edge of the tolerated band.
-            let llr = gaussian_shift_llr(decrease - p.tolerance, p.shift - p.tolerance, sigma);
+            let (tolerance, shift) = (car.tolerance[w], car.shift[w]);
+            let llr = gaussian_shift_llr(decrease - tolerance, shift - tolerance, sigma);
             self.cusum[w].update(llr, sample.time_s);
             e.add(
                 w,
@@ -596,8 +647,8 @@ impl Detector for RadiusDeviation {
                 w,
                 Hypothesis::Deflation,
                 Magnitude {
-                    relative_change: (self.smoothed[w] + offset) / p.radius_per_pressure,
-                    sd: sigma / p.radius_per_pressure,
+                    relative_change: (self.smoothed[w] + offset) / car.radius_per_pressure[w],
+                    sd: sigma / car.radius_per_pressure[w],
                 },
             );
         }
@@ -605,7 +656,7 @@ impl Detector for RadiusDeviation {
     }
 
     fn reset(&mut self) {
-        if let Ok(fresh) = RadiusParams::build(self.params) {
+        if let Ok(fresh) = self.params.build_with(self.car) {
             *self = fresh;
         }
     }

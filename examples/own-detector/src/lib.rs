@@ -24,7 +24,7 @@ use itpms_core::inputs::TickClock;
 use itpms_core::{
     Axle, ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, OperatingZone,
     PerWheel, SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable,
-    VehicleContext, VehicleSample, Wheel,
+    VehicleContext, VehicleDescription, VehicleSample, Wheel,
 };
 use itpms_detectors::DetectorParams;
 use serde::{Deserialize, Serialize};
@@ -87,7 +87,10 @@ impl SideRatioParams {
 
 impl DetectorParams for SideRatioParams {
     const TAG: &'static str = "side-ratio";
-    fn build_detector(self) -> Result<Box<dyn Detector>, Error> {
+    /// This detector's thresholds are its own tuning; one whose expectations depend on the
+    /// car derives them from `vehicle` here (the built-in radius deviation takes each axle's
+    /// radius change of a deflated tyre from `VehicleDescription::radius_change`).
+    fn build_detector(self, _vehicle: &VehicleDescription) -> Result<Box<dyn Detector>, Error> {
         Ok(Box::new(self.build()?))
     }
 }

@@ -8,7 +8,7 @@ use alloc::vec::Vec;
 
 use itpms_core::{
     Contribution, Detector, Diagnosis, Error, Evidence, Finding, SignalSet, VehicleContext,
-    VehicleSample,
+    VehicleDescription, VehicleSample,
 };
 use serde::{Deserialize, Serialize};
 
@@ -61,12 +61,23 @@ impl core::fmt::Debug for Supervisor {
 }
 
 impl Supervisor {
-    /// Builds a supervisor over `detectors` (their order is the order of the contributions
-    /// in the diagnosis). Detector names must be unique: snapshots are matched by name.
+    /// Builds a supervisor for the default vehicle over `detectors` (their order is the order
+    /// of the contributions in the diagnosis). Detector names must be unique: snapshots are
+    /// matched by name.
     pub fn new(params: SupervisorParams, detectors: Vec<Box<dyn Detector>>) -> Result<Self, Error> {
+        Self::for_vehicle(params, &VehicleDescription::default(), detectors)
+    }
+
+    /// Builds a supervisor for `vehicle` over `detectors` (built for the same vehicle): the
+    /// context stage takes the vehicle's rolling radius, wheelbase, corners and tyres.
+    pub fn for_vehicle(
+        params: SupervisorParams,
+        vehicle: &VehicleDescription,
+        detectors: Vec<Box<dyn Detector>>,
+    ) -> Result<Self, Error> {
         params.decision.check()?;
         params.health.check()?;
-        let context = params.context.build()?;
+        let context = params.context.build_for(vehicle)?;
         let mut fusion = params.fusion.build()?;
         for (i, d) in detectors.iter().enumerate() {
             if detectors.iter().take(i).any(|e| e.name() == d.name()) {
