@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod can_cmd;
 mod drive;
 mod evaluate_cmd;
+mod fleet_cmd;
 mod identify_cmd;
 mod model_cmd;
 mod regulation_cmd;

@@ -32,6 +32,13 @@ pub struct RegulationArgs {
     /// Seed of the simulated runs.
     #[arg(long, value_name = "N", default_value_t = 1)]
     pub seed: u64,
+    /// Run the procedures on every variant of the fleet (`itpms_sim::fleet`) instead of one
+    /// vehicle: a table of vehicles x tests, per half (tuning: even variants; test: odd).
+    #[arg(long, conflicts_with = "vehicle")]
+    pub fleet: bool,
+    /// With --fleet: only these variants (`A..B`, `A..`, `..B` or `N`).
+    #[arg(long, value_name = "A..B", requires = "fleet")]
+    pub vehicles: Option<String>,
 }
 
 /// One point of a test's trace (for the report's plots).
@@ -175,20 +182,27 @@ pub fn run_test(test: &RegulationTest, config: &Config) -> Result<TestResult, St
     })
 }
 
+/// Every R141 and FMVSS 138 test on `vehicle`.
+pub fn tests_of(vehicle: &VehicleDescription, seed: u64) -> Vec<RegulationTest> {
+    let mut tests = r141(vehicle, seed);
+    tests.extend(fmvss138(vehicle, seed));
+    tests
+}
+
 /// Runs every R141 and FMVSS 138 test on `vehicle` with `config`, in parallel.
 pub fn run_all(
     vehicle: &VehicleDescription,
     config: &Config,
     seed: u64,
 ) -> Result<Vec<TestResult>, String> {
-    let mut tests = r141(vehicle, seed);
-    tests.extend(fmvss138(vehicle, seed));
+    let tests = tests_of(vehicle, seed);
     itpms_sim::harness::par_map(&tests, |t| run_test(t, config))
         .into_iter()
         .collect()
 }
 
-fn load_config(path: Option<&Path>) -> Result<Config, String> {
+/// The configuration file, or the default set.
+pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
     match path {
         Some(p) => Config::from_file(p).map_err(|e| e.to_string()),
         None => Config::default_set().map_err(|e| e.to_string()),
@@ -198,6 +212,9 @@ fn load_config(path: Option<&Path>) -> Result<Config, String> {
 /// Runs `itpms regulation`.
 pub fn run(args: RegulationArgs) -> Result<(), String> {
     let config = load_config(args.config.as_deref())?;
+    if args.fleet {
+        return crate::fleet_cmd::regulation(&args, config);
+    }
     // One description of the car, for the simulator and the detectors alike: the vehicle
     // file, else the configuration's [vehicle] section.
     let (vehicle, name) = match &args.vehicle {

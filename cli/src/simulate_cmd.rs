@@ -17,14 +17,14 @@ pub struct SimulateArgs {
     #[arg(
         long,
         value_name = "NAME",
-        required_unless_present = "vehicle_template"
+        required_unless_present_any = ["vehicle_template", "fleet_vehicle"]
     )]
     pub cycle: Option<String>,
     /// Simulated time, s.
     #[arg(
         long = "duration-s",
         value_name = "S",
-        required_unless_present = "vehicle_template",
+        required_unless_present_any = ["vehicle_template", "fleet_vehicle"],
         allow_negative_numbers = true
     )]
     pub duration_s: Option<f64>,
@@ -41,7 +41,7 @@ pub struct SimulateArgs {
     #[arg(
         long,
         value_name = "FILE.csv",
-        required_unless_present = "vehicle_template"
+        required_unless_present_any = ["vehicle_template", "fleet_vehicle"]
     )]
     pub out: Option<PathBuf>,
     /// One ISO 8608 road class (A-H) for the whole drive instead of the cycle's mix.
@@ -58,6 +58,10 @@ pub struct SimulateArgs {
     /// Print the default vehicle file (every parameter) and exit.
     #[arg(long)]
     pub vehicle_template: bool,
+    /// Print variant N of the fleet (`itpms_sim::fleet`, 48 variants) as a vehicle file and
+    /// exit.
+    #[arg(long, value_name = "N")]
+    pub fleet_vehicle: Option<usize>,
     /// Output format: the simulator's CSV, or a candump log of the bus through --dbc and
     /// --map.
     #[arg(long, value_name = "csv|candump", default_value = "csv")]
@@ -107,6 +111,21 @@ const CANDUMP_EPOCH_S: f64 = 1_767_225_600.0;
 pub fn run(args: SimulateArgs) -> Result<(), String> {
     if args.vehicle_template {
         print!("{}", itpms_sim::vehicle::default_toml());
+        return Ok(());
+    }
+    if let Some(n) = args.fleet_vehicle {
+        let fleet = itpms_sim::fleet::Fleet::standard();
+        let v = fleet.variant(n).ok_or_else(|| {
+            format!(
+                "--fleet-vehicle {n}: the fleet has variants 0 to {}",
+                fleet.len() - 1
+            )
+        })?;
+        println!(
+            "# Fleet variant {n} ({:?} half): {}, sensors {:?}",
+            v.half, v.segment, v.sensors
+        );
+        print!("{}", itpms_sim::vehicle::to_toml(&v.vehicle));
         return Ok(());
     }
     let cycle: Cycle = args

@@ -27,6 +27,7 @@ mod corner;
 pub mod csv;
 mod cycle;
 mod faults;
+pub mod fleet;
 pub mod harness;
 pub mod procedure;
 mod recording;
