@@ -53,7 +53,11 @@ pub enum Half {
 impl Half {
     /// The half of variant `n`.
     pub fn of(n: usize) -> Half {
-        if n.is_multiple_of(2) { Half::Tuning } else { Half::Test }
+        if n.is_multiple_of(2) {
+            Half::Tuning
+        } else {
+            Half::Test
+        }
     }
 }
 
