@@ -103,6 +103,11 @@ impl<'a> StateReader<'a> {
         }
     }
 
+    /// Whether every byte has been read (a state of an older layout may end early).
+    pub fn is_empty(&self) -> bool {
+        self.bytes.is_empty()
+    }
+
     /// Succeeds only if every byte was read.
     pub fn finish(self) -> Result<(), Error> {
         if self.bytes.is_empty() {

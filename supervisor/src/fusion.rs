@@ -7,8 +7,10 @@
 //! against "nominal"). Rules are monotone: more fault evidence never lowers the belief. Sums
 //! over detectors are taken in sorted order, so the order of the detectors does not matter.
 //!
-//! - [`WeightedSum`] (default): a CUSUM on the weighted sum of the increments (Page's test on
-//!   the fused log-likelihood ratio), decided at `threshold`.
+//! - [`WeightedSum`] (default): each detector's weighted increments accumulated as its own
+//!   CUSUM (Page's test on its log-likelihood ratio) and the CUSUMs summed, decided at
+//!   `threshold`: evidence of several detectors adds, and a detector's evidence against a
+//!   fault cancels only its own (with `cross_veto`, one CUSUM on the sum of the increments).
 //! - [`MajorityVote`]: each detector keeps its own CUSUM on its weighted increments and votes
 //!   when it passes `vote_threshold`; decided when `k` detectors vote (thesis 5.6.5).
 //! - [`Bayesian`]: Shiryaev's Bayesian change detection: the posterior odds that the fault has
@@ -109,6 +111,14 @@ pub struct WeightedSumParams {
     pub threshold: f64,
     /// The CUSUM is held at most at `cap x threshold`, so that it can fall again in finite time.
     pub cap: f64,
+    /// Whether a detector's evidence against a fault may cancel another detector's evidence
+    /// for it: one CUSUM on the sum of the increments. Then a detector that cannot see a
+    /// fault vetoes the ones that can (the radius deviation without GPS, blind to a loss on
+    /// all four tyres, against the wheel spectrum, which sees it). Off (the default): each
+    /// detector's weighted evidence is its own CUSUM, its evidence against a fault cancels
+    /// only its own evidence for it, and the fused statistic is the sum of the detectors'
+    /// CUSUMs, so the fused decision comes no later than any single detector's.
+    pub cross_veto: bool,
 }
 
 impl Default for WeightedSumParams {
@@ -116,6 +126,7 @@ impl Default for WeightedSumParams {
         WeightedSumParams {
             threshold: itpms_core::DECISION_LEVEL,
             cap: 4.0,
+            cross_veto: false,
         }
     }
 }
@@ -124,9 +135,16 @@ impl Default for WeightedSumParams {
 #[derive(Clone, Debug)]
 pub struct WeightedSum {
     params: WeightedSumParams,
+    /// The CUSUM of the summed increments (`cross_veto`).
     statistic: PerWheelHypothesis,
+    /// Per detector, the CUSUM of its own weighted increments.
+    own: Vec<PerWheelHypothesis>,
     belief: PerWheelHypothesis,
     scratch: Vec<f64>,
+}
+
+fn zeros() -> PerWheelHypothesis {
+    PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT]))
 }
 
 impl WeightedSum {
@@ -136,34 +154,40 @@ impl WeightedSum {
         Error::check_range("cap", params.cap, 1.0, 1e6)?;
         Ok(WeightedSum {
             params,
-            statistic: PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT])),
-            belief: PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT])),
+            statistic: zeros(),
+            own: Vec::new(),
+            belief: zeros(),
             scratch: Vec::new(),
         })
     }
-}
 
-impl FusionRule for WeightedSum {
-    fn name(&self) -> &str {
-        "weighted-sum"
-    }
-
-    fn prepare(&mut self, detectors: usize) {
-        self.scratch = Vec::with_capacity(detectors);
-    }
-
-    fn update(&mut self, weights: &[f64], evidence: &[Evidence], _dt_s: f64) {
-        // No increments this tick (most ticks): every statistic stays as it is.
-        if weights
-            .iter()
-            .zip(evidence)
-            .all(|(&weight, e)| weight == 0.0 || e.is_neutral())
-        {
-            return;
+    /// The fused statistic of (`wheel`, `hypothesis`): the CUSUM of the sum, or the sum of
+    /// the detectors' CUSUMs in sorted order.
+    fn fused(&mut self, wheel: Wheel, hypothesis: Hypothesis) -> f64 {
+        if self.params.cross_veto {
+            return self.statistic[wheel][hypothesis];
         }
+        self.scratch.clear();
+        self.scratch
+            .extend(self.own.iter().map(|s| s[wheel][hypothesis]));
+        self.scratch.sort_by(f64::total_cmp);
+        self.scratch.iter().sum()
+    }
+
+    fn refresh_belief(&mut self) {
+        for w in Wheel::ALL {
+            for h in Hypothesis::ALL {
+                let s = self.fused(w, h);
+                self.belief[w][h] = s / self.params.threshold;
+            }
+        }
+    }
+
+    /// The pooled CUSUM of the summed increments.
+    fn update_pooled(&mut self, weights: &[f64], evidence: &[Evidence]) {
         let cap = self.params.cap * self.params.threshold;
         // One pass in detector order; a sum of more than two terms is redone in sorted order.
-        let mut sum = PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT]));
+        let mut sum = zeros();
         let mut terms = PerWheel::splat(ByHypothesis([0u32; Hypothesis::COUNT]));
         for (&weight, e) in weights.iter().zip(evidence) {
             if weight == 0.0 {
@@ -188,9 +212,55 @@ impl FusionRule for WeightedSum {
                 };
                 let s = &mut self.statistic[w][h];
                 *s = (*s + x).clamp(0.0, cap);
-                self.belief[w][h] = *s / self.params.threshold;
             }
         }
+    }
+
+    /// Each detector's own CUSUM of its weighted increments.
+    fn update_own(&mut self, weights: &[f64], evidence: &[Evidence]) {
+        let cap = self.params.cap * self.params.threshold;
+        for ((s, &weight), e) in self.own.iter_mut().zip(weights).zip(evidence) {
+            if weight == 0.0 || e.is_neutral() {
+                continue;
+            }
+            for w in Wheel::ALL {
+                for h in Hypothesis::ALL {
+                    let x = weight * e.llr(w, h);
+                    if x.is_finite() {
+                        let v = &mut s[w][h];
+                        *v = (*v + x).clamp(0.0, cap);
+                    }
+                }
+            }
+        }
+    }
+}
+
+impl FusionRule for WeightedSum {
+    fn name(&self) -> &str {
+        "weighted-sum"
+    }
+
+    fn prepare(&mut self, detectors: usize) {
+        self.scratch = Vec::with_capacity(detectors.max(4));
+        self.own = vec![zeros(); detectors];
+    }
+
+    fn update(&mut self, weights: &[f64], evidence: &[Evidence], _dt_s: f64) {
+        // No increments this tick (most ticks): every statistic stays as it is.
+        if weights
+            .iter()
+            .zip(evidence)
+            .all(|(&weight, e)| weight == 0.0 || e.is_neutral())
+        {
+            return;
+        }
+        if self.params.cross_veto {
+            self.update_pooled(weights, evidence);
+        } else {
+            self.update_own(weights, evidence);
+        }
+        self.refresh_belief();
     }
 
     fn belief(&self) -> &PerWheelHypothesis {
@@ -198,38 +268,62 @@ impl FusionRule for WeightedSum {
     }
 
     fn confidence(&self, wheel: Wheel, hypothesis: Hypothesis) -> f64 {
-        logistic(self.statistic[wheel][hypothesis])
+        logistic(self.belief[wheel][hypothesis] * self.params.threshold)
     }
 
     fn reset(&mut self) {
-        self.statistic = PerWheel::splat(ByHypothesis([0.0; Hypothesis::COUNT]));
-        self.belief = self.statistic;
+        self.statistic = zeros();
+        for s in &mut self.own {
+            *s = zeros();
+        }
+        self.belief = zeros();
     }
 
     fn snapshot(&self, out: &mut Vec<u8>) {
-        write_table(&mut StateWriter::new(out), &self.statistic);
+        let mut w = StateWriter::new(out);
+        write_table(&mut w, &self.statistic);
+        w.u64(self.own.len() as u64);
+        for s in &self.own {
+            write_table(&mut w, s);
+        }
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
         let mut r = StateReader::new("weighted-sum", state);
         let mut s = self.statistic;
         read_table(&mut r, &mut s)?;
+        // A state of before the detectors' own CUSUMs holds the pooled one alone: their
+        // evidence in progress starts afresh (a decision already latched is the decision
+        // stage's, and stays).
+        let mut own = vec![zeros(); self.own.len()];
+        if !r.is_empty() {
+            let n = r.u64()?;
+            if n != self.own.len() as u64 {
+                return Err(Error::Snapshot {
+                    detector: "weighted-sum".into(),
+                    reason: "the number of detectors differs".into(),
+                });
+            }
+            for t in &mut own {
+                read_table(&mut r, t)?;
+                finite_or("weighted-sum", t)?;
+            }
+        }
         r.finish()?;
         finite_or("weighted-sum", &s)?;
-        // Within [0, cap], as `update` keeps it (it leaves the statistics alone on ticks
+        // Within [0, cap], as `update` keeps them (it leaves the statistics alone on ticks
         // without increments).
         let cap = self.params.cap * self.params.threshold;
-        for (_, h) in s.iter_mut() {
-            for x in &mut h.0 {
-                *x = x.clamp(0.0, cap);
+        for table in core::iter::once(&mut s).chain(own.iter_mut()) {
+            for (_, h) in table.iter_mut() {
+                for x in &mut h.0 {
+                    *x = x.clamp(0.0, cap);
+                }
             }
         }
         self.statistic = s;
-        for w in Wheel::ALL {
-            for h in Hypothesis::ALL {
-                self.belief[w][h] = self.statistic[w][h] / self.params.threshold;
-            }
-        }
+        self.own = own;
+        self.refresh_belief();
         Ok(())
     }
 }

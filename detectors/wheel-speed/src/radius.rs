@@ -29,7 +29,8 @@
 //! least-changed tyre as unchanged (`dr_i = e_i - max_j e_j`), which isolates one, two (axle,
 //! side, diagonal) or three deflated tyres. With GPS speed, the absolute radius of the
 //! reference (non-driven) wheels against the speed over ground fixes the common part, so all
-//! four show. Evidence per wheel is a Gaussian mean-shift log-likelihood ratio of the block
+//! four show; each wheel's decrease is then the larger of the relative and the absolute one
+//! (the GPS average lags a deflation by its smoothing time). Evidence per wheel is a Gaussian mean-shift log-likelihood ratio of the block
 //! radius decrease (`shift` against the edge of a tolerated band that covers load and
 //! warm-up); a -20 % tyre shrinks its rolling radius by about 0.5 %, 100 kg more on a corner
 //! by about as much, a passenger by 0.1-0.25 %.
@@ -366,16 +367,23 @@ impl RadiusDeviation {
             .map_with_wheel(|w, r| r / self.car.radius_per_pressure[w])
     }
 
-    /// What is added to a relative residual to make it a radius change.
+    /// What is added to a relative residual to make it a radius change: the relative radii
+    /// take the least-changed tyre as unchanged; with GPS, the reference wheels' absolute
+    /// radius fixes the common part, and each wheel's decrease is the larger of the two (a
+    /// tyre that deflated since the GPS average began shows in the relative radii at once,
+    /// in the GPS average only over its smoothing time, and on the reference wheels it would
+    /// meanwhile count against the others).
     fn offset(&self) -> f64 {
+        let relative = -Wheel::ALL
+            .iter()
+            .map(|&w| self.smoothed[w])
+            .fold(f64::NEG_INFINITY, f64::max);
         if self.absolute() {
             let [a, b] = self.car.geometry.reference_wheels();
-            self.gps_dev - 0.5 * (self.smoothed[a] + self.smoothed[b])
+            let absolute = self.gps_dev - 0.5 * (self.smoothed[a] + self.smoothed[b]);
+            absolute.min(relative)
         } else {
-            -Wheel::ALL
-                .iter()
-                .map(|&w| self.smoothed[w])
-                .fold(f64::NEG_INFINITY, f64::max)
+            relative
         }
     }
 
