@@ -277,9 +277,26 @@ struct Learned {
     n: u32,
     mean: f64,
     m2: f64,
+    /// Estimates left out as outliers since the reference began.
+    rejected: u32,
 }
 
 impl Learned {
+    /// Learns `x` unless it lies further than `outlier_hz` from the reference. A reference
+    /// that more estimates disagree with than agree began on a spurious peak (the first
+    /// estimate has nothing to be checked against): it starts again from `x`.
+    fn learn(&mut self, x: f64, outlier_hz: f64) {
+        if self.n >= 1 && libm::fabs(x - self.mean) > outlier_hz {
+            self.rejected += 1;
+            if self.rejected > self.n {
+                *self = Learned::default();
+                self.add(x);
+            }
+        } else {
+            self.add(x);
+        }
+    }
+
     fn add(&mut self, x: f64) {
         self.n += 1;
         let d = x - self.mean;
@@ -482,10 +499,7 @@ impl Detector for WheelSpectrum {
                 continue;
             };
             if reference.n < p.learn_windows {
-                let outlier = reference.n >= 5 && libm::fabs(f - reference.mean) > p.outlier_hz;
-                if !outlier {
-                    reference.add(f);
-                }
+                reference.learn(f, p.outlier_hz);
                 continue;
             }
             let reference = *reference;
@@ -547,6 +561,11 @@ impl Detector for WheelSpectrum {
                 w.u64(u64::from(n));
             }
         }
+        for (_, bands) in self.learned.iter() {
+            for l in bands {
+                w.u64(u64::from(l.rejected));
+            }
+        }
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -566,6 +585,7 @@ impl Detector for WheelSpectrum {
                     n: n as u32,
                     mean,
                     m2,
+                    rejected: 0,
                 };
             }
         }
@@ -591,6 +611,15 @@ impl Detector for WheelSpectrum {
                 *c = u32::try_from(r.u64()?).unwrap_or(0);
             }
             windows.push((blocks, power, counts));
+        }
+        // The outliers left out of each reference (absent from a state of before the
+        // references could start again: none).
+        if !r.is_empty() {
+            for w in Wheel::ALL {
+                for slot in learned[w].iter_mut() {
+                    slot.rejected = u32::try_from(r.u64()?).unwrap_or(u32::MAX);
+                }
+            }
         }
         r.finish()?;
         if !(rate.is_finite() && rate > 0.0 && speed_sum.is_finite()) {
@@ -623,5 +652,54 @@ impl Detector for WheelSpectrum {
         next.clock.resume_at(clock_last_s);
         *self = next;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Learned;
+    use alloc::vec;
+    use alloc::vec::Vec;
+
+    fn learned(estimates: &[f64]) -> Learned {
+        let mut l = Learned::default();
+        for &x in estimates {
+            l.learn(x, 3.0);
+        }
+        l
+    }
+
+    /// A reference that began on spurious peaks (its first three estimates 62 Hz, the
+    /// resonance at 48 Hz) starts again once more estimates disagree with it than agree, and
+    /// then learns the resonance.
+    #[test]
+    fn a_reference_begun_on_spurious_peaks_starts_again() {
+        let mut xs = vec![62.9, 61.6, 62.9, 47.7, 47.8];
+        xs.extend(core::iter::repeat_n(48.0, 6));
+        let l = learned(&xs);
+        assert_eq!((l.n, l.rejected), (5, 0));
+        assert!((l.mean - 48.0).abs() < 1e-9);
+        let xs: Vec<f64> = xs.into_iter().chain([48.2, 62.0, 47.8]).collect();
+        let l = learned(&xs);
+        // The late spurious peak is left out and the reference stays.
+        assert_eq!((l.n, l.rejected), (7, 1));
+        assert!((l.mean - 48.0).abs() < 1e-9);
+    }
+
+    /// Occasional outliers never restart a reference most estimates agree with.
+    #[test]
+    fn occasional_outliers_are_left_out() {
+        let mut xs = Vec::new();
+        for i in 0..40 {
+            xs.push(if i % 3 == 2 {
+                63.0
+            } else {
+                45.0 + 0.1 * f64::from(i % 5)
+            });
+        }
+        let l = learned(&xs);
+        assert_eq!(l.n, 27);
+        assert_eq!(l.rejected, 13);
+        assert!((l.mean - 45.2).abs() < 0.05, "{}", l.mean);
     }
 }
