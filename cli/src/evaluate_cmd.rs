@@ -51,11 +51,19 @@ pub struct EvaluateArgs {
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
+    /// Run on every variant of the fleet (`itpms_sim::fleet`) instead of one vehicle: the 2-
+    /// and 3-tyre patterns at -20 % (`--seeds` each), or with `--suite soak` the soak spread
+    /// over the fleet with loads scaled to each car; figures per half (tuning: even variants).
+    #[arg(long, conflicts_with = "vehicle")]
+    pub fleet: bool,
+    /// With --fleet: only these variants (`A..B`, `A..`, `..B` or `N`).
+    #[arg(long, value_name = "A..B")]
+    pub vehicles: Option<String>,
 }
 
 /// What a scenario puts wrong.
 #[derive(Clone, Copy, Debug, PartialEq)]
-enum Wrong {
+pub(crate) enum Wrong {
     /// Tyres deflated by a percentage.
     Tyres(WheelSet, u32),
     Spring(Wheel),
@@ -64,7 +72,7 @@ enum Wrong {
 }
 
 impl Wrong {
-    fn hypothesis(self) -> Hypothesis {
+    pub(crate) fn hypothesis(self) -> Hypothesis {
         match self {
             Wrong::Spring(_) => Hypothesis::Spring,
             Wrong::Damper(_) => Hypothesis::Damper,
@@ -72,7 +80,7 @@ impl Wrong {
         }
     }
 
-    fn wheels(self) -> WheelSet {
+    pub(crate) fn wheels(self) -> WheelSet {
         match self {
             Wrong::Tyres(s, _) => s,
             Wrong::Spring(w) | Wrong::Damper(w) => WheelSet::single(w),
@@ -80,7 +88,7 @@ impl Wrong {
         }
     }
 
-    fn class(self) -> String {
+    pub(crate) fn class(self) -> String {
         match self {
             Wrong::Tyres(s, pct) => format!("tyres -{pct} % {:?}", s.pattern()).to_lowercase(),
             Wrong::Spring(_) => "spring".into(),
@@ -90,13 +98,15 @@ impl Wrong {
     }
 }
 
-struct Scenario {
-    wrong: Wrong,
+pub(crate) struct Scenario {
+    pub(crate) wrong: Wrong,
     /// When the fault starts, s.
-    onset_s: f64,
+    pub(crate) onset_s: f64,
     /// When it is complete, s (detection times count from here).
-    done_s: f64,
-    run: SimConfig,
+    pub(crate) done_s: f64,
+    /// Driving time allowed after the fault's completion for a detection, s.
+    pub(crate) limit_s: f64,
+    pub(crate) run: SimConfig,
 }
 
 /// Driving time allowed after the fault for a detection, s.
@@ -132,6 +142,7 @@ fn scenarios(
                     wrong: Wrong::Tyres(wheels, pct as u32),
                     onset_s: onset,
                     done_s: done,
+                    limit_s: LIMIT_S,
                     run: run(deflation_faults(wheels, pct / 100.0), seed),
                 });
             }
@@ -155,6 +166,7 @@ fn scenarios(
                     },
                     onset_s: onset,
                     done_s: onset + 60.0,
+                    limit_s: LIMIT_S,
                     run: run(vec![fault], seed),
                 });
             }
@@ -181,6 +193,7 @@ fn scenarios(
                 wrong: Wrong::Nothing,
                 onset_s: f64::INFINITY,
                 done_s: f64::INFINITY,
+                limit_s: LIMIT_S,
                 run: cfg,
             });
         }
@@ -195,6 +208,7 @@ fn scenarios(
             wrong: Wrong::Nothing,
             onset_s: f64::INFINITY,
             done_s: f64::INFINITY,
+            limit_s: LIMIT_S,
             run: cfg,
         });
     }
@@ -203,24 +217,24 @@ fn scenarios(
 
 /// What one deciding party (the fused diagnosis or one detector alone) did in one run.
 #[derive(Clone, Copy, Debug, Default)]
-struct Verdict {
+pub(crate) struct Verdict {
     /// A decision before the fault (or at all, fault-free).
-    false_alarm: bool,
+    pub(crate) false_alarm: bool,
     /// Driving time from the fault's completion to the first decision after the onset, s.
-    detect_s: Option<f64>,
+    pub(crate) detect_s: Option<f64>,
     /// The decision named exactly the faulty wheels (at the end of the run).
-    isolated: bool,
+    pub(crate) isolated: bool,
 }
 
-struct RunResult {
-    wrong: Wrong,
-    seed: u64,
+pub(crate) struct RunResult {
+    pub(crate) wrong: Wrong,
+    pub(crate) seed: u64,
     /// What the fused diagnosis named at the end.
-    fused_named: WheelSet,
+    pub(crate) fused_named: WheelSet,
     /// Fused first, then each detector.
-    verdicts: Vec<Verdict>,
+    pub(crate) verdicts: Vec<Verdict>,
     /// Driving hours counted for false alarms (fault-free runs, and before the onset).
-    clean_hours: f64,
+    pub(crate) clean_hours: f64,
 }
 
 /// The wheels detector `i` alone decides for `h`: its own accumulated evidence past the
@@ -246,7 +260,11 @@ fn fused_decision(d: &itpms_core::Diagnosis, h: Hypothesis) -> WheelSet {
         .map_or(WheelSet::EMPTY, |f| f.wheels)
 }
 
-fn run_scenario(s: &Scenario, config: &Config, threshold: f64) -> Result<RunResult, String> {
+pub(crate) fn run_scenario(
+    s: &Scenario,
+    config: &Config,
+    threshold: f64,
+) -> Result<RunResult, String> {
     let n = config.detector.len();
     let h = s.wrong.hypothesis();
     let mut verdicts = vec![Verdict::default(); n + 1];
@@ -296,7 +314,7 @@ fn run_scenario(s: &Scenario, config: &Config, threshold: f64) -> Result<RunResu
         if s.wrong != Wrong::Nothing && !v.false_alarm {
             v.detect_s = f
                 .map(|at| (at - done_driving).max(0.0))
-                .filter(|&d| d <= LIMIT_S);
+                .filter(|&d| d <= s.limit_s);
             v.isolated = v.detect_s.is_some() && named == truth;
         }
     }
@@ -362,7 +380,7 @@ pub struct EvaluationReport {
     pub runs_detail: Vec<RunRecord>,
 }
 
-fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
+pub(crate) fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     if sorted.is_empty() {
         return None;
     }
@@ -422,39 +440,55 @@ fn print_figures(title: &str, rows: &[Figures]) {
     }
 }
 
+/// Keeps only the detectors `--detectors` names (all without it).
+fn filter_detectors(config: &mut Config, wanted: &[String]) -> Result<(), String> {
+    if wanted.is_empty() {
+        return Ok(());
+    }
+    let tag = |v: &serde_json::Value| v.get("type").and_then(|t| t.as_str()).map(String::from);
+    for want in wanted {
+        if !config
+            .detector
+            .iter()
+            .any(|d| tag(d).as_deref() == Some(want.as_str()))
+        {
+            let have: Vec<String> = config.detector.iter().filter_map(tag).collect();
+            return Err(format!(
+                "--detectors: `{want}` is not in the configuration (it has: {})",
+                have.join(", ")
+            ));
+        }
+    }
+    config
+        .detector
+        .retain(|d| tag(d).is_some_and(|t| wanted.contains(&t)));
+    Ok(())
+}
+
+/// The fusion's decision level, against which a detector's own evidence is decided.
+pub(crate) fn decision_threshold(config: &Config) -> f64 {
+    match config.supervisor.fusion {
+        FusionConfig::WeightedSum(p) => p.threshold,
+        _ => itpms_supervisor::WeightedSumParams::default().threshold,
+    }
+}
+
 /// Runs `itpms evaluate`.
 pub fn run(args: EvaluateArgs) -> Result<(), String> {
-    let config = match &args.config {
-        Some(p) => Config::from_file(p).map_err(|e| e.to_string())?,
-        None => Config::default_set().map_err(|e| e.to_string())?,
-    };
+    let mut config = crate::regulation_cmd::load_config(args.config.as_deref())?;
+    filter_detectors(&mut config, &args.detectors)?;
+    crate::fleet_cmd::vehicles_need_fleet(args.vehicles.as_deref(), args.fleet)?;
+    if args.fleet {
+        return crate::fleet_eval::run(&args, config);
+    }
     // One description of the car, for the simulator and the detectors alike.
     let vehicle = match &args.vehicle {
         Some(p) => itpms_sim::vehicle::from_file(p).map_err(|e| e.to_string())?,
         None => config.vehicle.clone(),
     };
-    let mut config = config
+    let config = config
         .with_vehicle(vehicle.clone())
         .map_err(|e| e.to_string())?;
-    if !args.detectors.is_empty() {
-        let tag = |v: &serde_json::Value| v.get("type").and_then(|t| t.as_str()).map(String::from);
-        for want in &args.detectors {
-            if !config
-                .detector
-                .iter()
-                .any(|d| tag(d).as_deref() == Some(want.as_str()))
-            {
-                let have: Vec<String> = config.detector.iter().filter_map(tag).collect();
-                return Err(format!(
-                    "--detectors: `{want}` is not in the configuration (it has: {})",
-                    have.join(", ")
-                ));
-            }
-        }
-        config
-            .detector
-            .retain(|d| tag(d).is_some_and(|t| args.detectors.contains(&t)));
-    }
     let names = config
         .build(&Registry::builtin())
         .map_err(|e| e.to_string())?
@@ -462,10 +496,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
     if args.suite == Suite::Soak {
         return crate::soak::run(&config, &vehicle, args.hours, args.json.as_deref());
     }
-    let threshold = match config.supervisor.fusion {
-        FusionConfig::WeightedSum(p) => p.threshold,
-        _ => itpms_supervisor::WeightedSumParams::default().threshold,
-    };
+    let threshold = decision_threshold(&config);
     let scenarios = scenarios(args.suite, args.seeds, &vehicle)?;
     let bar = ProgressBar::new(scenarios.len() as u64);
     bar.set_style(

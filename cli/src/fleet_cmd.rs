@@ -50,6 +50,16 @@ pub fn variants(range: Option<&str>) -> Result<Vec<Variant>, String> {
     Ok(range.filter_map(|n| fleet.variant(n)).collect())
 }
 
+/// `--vehicles` picks variants of the fleet: it needs `--fleet`.
+pub fn vehicles_need_fleet(vehicles: Option<&str>, fleet: bool) -> Result<(), String> {
+    match vehicles {
+        Some(v) if !fleet => Err(format!(
+            "--vehicles {v}: picks variants of the fleet, give --fleet with it"
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The configuration for a fleet run: its `[vehicle]` section must be left out (the fleet
 /// describes the cars).
 pub fn fleet_config(config: &Config) -> Result<(), String> {

@@ -10,6 +10,7 @@ mod can_cmd;
 mod drive;
 mod evaluate_cmd;
 mod fleet_cmd;
+mod fleet_eval;
 mod identify_cmd;
 mod model_cmd;
 mod regulation_cmd;

@@ -37,7 +37,7 @@ pub struct RegulationArgs {
     #[arg(long, conflicts_with = "vehicle")]
     pub fleet: bool,
     /// With --fleet: only these variants (`A..B`, `A..`, `..B` or `N`).
-    #[arg(long, value_name = "A..B", requires = "fleet")]
+    #[arg(long, value_name = "A..B")]
     pub vehicles: Option<String>,
 }
 
@@ -212,6 +212,7 @@ pub fn load_config(path: Option<&Path>) -> Result<Config, String> {
 /// Runs `itpms regulation`.
 pub fn run(args: RegulationArgs) -> Result<(), String> {
     let config = load_config(args.config.as_deref())?;
+    crate::fleet_cmd::vehicles_need_fleet(args.vehicles.as_deref(), args.fleet)?;
     if args.fleet {
         return crate::fleet_cmd::regulation(&args, config);
     }

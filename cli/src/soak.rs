@@ -3,11 +3,11 @@
 
 use std::path::Path;
 
-use indicatif::{ProgressBar, ProgressStyle};
 use itpms_core::FaultKind;
 use itpms_detectors::Config;
-use itpms_sim::VehicleDescription;
+use itpms_sim::fleet::Half;
 use itpms_sim::harness::{par_map, soak_hours};
+use itpms_sim::{SimConfig, VehicleDescription};
 use serde::Serialize;
 
 use crate::drive::drive;
@@ -15,6 +15,10 @@ use crate::drive::drive;
 /// One soak run.
 #[derive(Clone, Debug, Serialize)]
 pub struct SoakRun {
+    /// The vehicle's name.
+    pub vehicle: String,
+    /// Its half of the fleet (none off the fleet).
+    pub half: Option<Half>,
     /// Cycle, events and road class.
     pub label: String,
     /// Seed of the run.
@@ -48,8 +52,21 @@ pub struct SoakReport {
     pub runs_detail: Vec<SoakRun>,
 }
 
-fn soak_run(config: &Config, label: &str, run: itpms_sim::SimConfig) -> Result<SoakRun, String> {
-    let seed = run.seed;
+/// One run of a soak: the drive, under which label, on which vehicle and configuration.
+pub struct SoakJob<'a> {
+    /// Cycle, events and road class.
+    pub label: String,
+    /// The configuration, with the vehicle described.
+    pub config: &'a Config,
+    /// Its half of the fleet (none off the fleet).
+    pub half: Option<Half>,
+    /// The drive.
+    pub run: SimConfig,
+}
+
+fn soak_run(job: &SoakJob<'_>) -> Result<SoakRun, String> {
+    let (config, run) = (job.config, job.run.clone());
+    let (vehicle, seed) = (run.vehicle.name.clone(), run.seed);
     let (mut tell_tale_at_s, mut suspension, mut malfunction_s) = (None, 0, 0.0);
     let (mut last_driving, mut was_suspension) = (0.0, false);
     let supervisor = drive(config, run, |tick, sup| {
@@ -72,7 +89,9 @@ fn soak_run(config: &Config, label: &str, run: itpms_sim::SimConfig) -> Result<S
     })?;
     drop(supervisor);
     Ok(SoakRun {
-        label: label.to_string(),
+        vehicle,
+        half: job.half,
+        label: job.label.clone(),
         seed,
         driving_h: last_driving / 3600.0,
         tell_tale_at_s,
@@ -88,25 +107,40 @@ pub fn run(
     hours: f64,
     json: Option<&Path>,
 ) -> Result<(), String> {
-    if !(hours.is_finite() && hours > 0.0) {
-        return Err(format!(
-            "--hours must be a positive number of hours, not {hours}"
-        ));
-    }
-    let runs: Vec<(String, itpms_sim::SimConfig)> = soak_hours(hours)
+    check_hours(hours)?;
+    let jobs: Vec<SoakJob<'_>> = soak_hours(hours)
         .into_iter()
-        .map(|(label, mut cfg)| {
-            cfg.vehicle = vehicle.clone();
-            (label, cfg)
+        .map(|(label, mut run)| {
+            run.vehicle = vehicle.clone();
+            SoakJob {
+                label,
+                config,
+                half: None,
+                run,
+            }
         })
         .collect();
-    let bar = ProgressBar::new(runs.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}")
-            .map_err(|e| e.to_string())?,
-    );
-    let results = par_map(&runs, |(label, cfg)| {
-        let r = soak_run(config, label, cfg.clone());
+    run_jobs(&jobs, json)
+}
+
+/// `--hours` must be a positive number.
+pub fn check_hours(hours: f64) -> Result<(), String> {
+    if hours.is_finite() && hours > 0.0 {
+        Ok(())
+    } else {
+        Err(format!(
+            "--hours must be a positive number of hours, not {hours}"
+        ))
+    }
+}
+
+/// Runs the soak's `jobs` in parallel with a progress bar, prints its figures (per half too,
+/// when the runs are on the fleet) and writes them as JSON to `json`; an error if any
+/// tell-tale lit.
+pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String> {
+    let bar = crate::fleet_cmd::progress(jobs.len(), "runs")?;
+    let results = par_map(jobs, |job| {
+        let r = soak_run(job);
         bar.inc(1);
         r
     });
@@ -156,11 +190,13 @@ pub fn run(
             sub.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0
         );
     }
+    print_halves(&detail);
     for r in detail.iter().filter(|r| {
         r.tell_tale_at_s.is_some() || r.suspension_findings > 0 || r.malfunction_s > 0.0
     }) {
         println!(
-            "  {} (seed {}): tell-tale {}, suspension findings {}, malfunction {:.0} s",
+            "  {}: {} (seed {}): tell-tale {}, suspension findings {}, malfunction {:.0} s",
+            r.vehicle,
             r.label,
             r.seed,
             r.tell_tale_at_s
@@ -186,4 +222,29 @@ pub fn run(
         return Err(format!("{alarms} false deflation alarms in the soak"));
     }
     Ok(())
+}
+
+/// On the fleet: driving, false alarms and malfunction time per half, side by side.
+fn print_halves(detail: &[SoakRun]) {
+    if detail.iter().all(|r| r.half.is_none()) {
+        return;
+    }
+    println!(
+        "  {:12} {:>6} {:>9} {:>7} {:>13} {:>13}",
+        "half", "runs", "driving_h", "alarms", "malfunction_h", "malfunction_%"
+    );
+    for half in [Half::Tuning, Half::Test] {
+        let sub: Vec<&SoakRun> = detail.iter().filter(|r| r.half == Some(half)).collect();
+        let driving: f64 = sub.iter().map(|r| r.driving_h).sum();
+        let malfunction = sub.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0;
+        println!(
+            "  {:12} {:>6} {:>9.1} {:>7} {:>13.2} {:>13.3}",
+            format!("{half:?}").to_lowercase(),
+            sub.len(),
+            driving,
+            sub.iter().filter(|r| r.tell_tale_at_s.is_some()).count(),
+            malfunction,
+            malfunction / driving.max(1e-9) * 100.0
+        );
+    }
 }

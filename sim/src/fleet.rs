@@ -93,7 +93,8 @@ impl SensorSet {
         self != SensorSet::Can
     }
 
-    fn name(self) -> &'static str {
+    /// A short name: `esc`, `can+gps`, `can`, `esc-no-gps`.
+    pub fn name(self) -> &'static str {
         match self {
             SensorSet::Esc => "esc",
             SensorSet::CanGps => "can+gps",

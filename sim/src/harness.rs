@@ -156,6 +156,66 @@ pub fn fault_free_hours() -> Vec<SimConfig> {
 /// Hours in one soak run.
 pub const SOAK_RUN_S: f64 = 7200.0;
 
+/// The soak's event sets on the default car, in kilograms as its tests were written.
+const SOAK_EVENTS: [(&str, &[&str]); 8] = [
+    ("none", &[]),
+    (
+        "passengers",
+        &[
+            "load:+75kg:rear@1800s",
+            "load:+75kg:front@3600s",
+            "load:-75kg:rear@5400s",
+        ],
+    ),
+    (
+        "luggage",
+        &["load:+40kg:trunk@1200s", "load:+60kg:trunk@4000s"],
+    ),
+    ("overload", &["load:+400kg:center@1500s"]),
+    (
+        "trailer",
+        &["trailer:+1200kg@1800s", "trailer:-1200kg@5400s"],
+    ),
+    ("tyre change", &["tyre-change:all@3000s"]),
+    ("reset", &["reset@2400s"]),
+    ("ignition-off", &["ignition-off@3600s/10min"]),
+];
+
+/// Run `i` of a soak: its cycle, one of `events` and, one run in four, a single road class.
+fn soak_run(i: usize, seed: u64, events: &[(String, Vec<String>)]) -> (String, SimConfig) {
+    let cycles = Cycle::ALL;
+    let classes = [
+        RoadClass::A,
+        RoadClass::B,
+        RoadClass::C,
+        RoadClass::D,
+        RoadClass::E,
+    ];
+    let cycle = cycles
+        .get(i % cycles.len())
+        .copied()
+        .unwrap_or(Cycle::Mixed);
+    let (name, specs) = events
+        .get((i / cycles.len()) % events.len().max(1))
+        .map_or(("none", &[][..]), |(n, s)| (n.as_str(), s.as_slice()));
+    let mut cfg = SimConfig::new(cycle, SOAK_RUN_S, seed);
+    cfg.faults = specs.iter().filter_map(|e| e.parse().ok()).collect();
+    let road = (i % 4 == 3).then(|| classes.get((i / 4) % classes.len()).copied());
+    cfg.road_class = road.flatten();
+    let label = match cfg.road_class {
+        Some(c) => format!("{cycle:?}, {name}, road {c:?}"),
+        None => format!("{cycle:?}, {name}"),
+    };
+    (label.to_lowercase(), cfg)
+}
+
+fn owned(events: &[(&str, &[&str])]) -> Vec<(String, Vec<String>)> {
+    events
+        .iter()
+        .map(|(n, s)| (n.to_string(), s.iter().map(|e| e.to_string()).collect()))
+        .collect()
+}
+
 /// The fault-free soak: `hours` of driving (rounded up to whole 2 h runs) over every drive
 /// cycle, under the events a car meets (passengers and luggage added and taken off at stops,
 /// an overload, a trailer, a tyre change with reset, a reset, ignition-off), one run in four
@@ -164,57 +224,70 @@ pub const SOAK_RUN_S: f64 = 7200.0;
 /// bends and braking, urban speeds below 30 km/h, towing, overload). Each run comes with the
 /// name of its cycle and of its events.
 pub fn soak_hours(hours: f64) -> Vec<(String, SimConfig)> {
-    let cycles = Cycle::ALL;
-    let events: [(&str, &[&str]); 8] = [
-        ("none", &[]),
-        (
-            "passengers",
-            &[
-                "load:+75kg:rear@1800s",
-                "load:+75kg:front@3600s",
-                "load:-75kg:rear@5400s",
-            ],
-        ),
-        (
-            "luggage",
-            &["load:+40kg:trunk@1200s", "load:+60kg:trunk@4000s"],
-        ),
-        ("overload", &["load:+400kg:center@1500s"]),
-        (
-            "trailer",
-            &["trailer:+1200kg@1800s", "trailer:-1200kg@5400s"],
-        ),
-        ("tyre change", &["tyre-change:all@3000s"]),
-        ("reset", &["reset@2400s"]),
-        ("ignition-off", &["ignition-off@3600s/10min"]),
-    ];
-    let classes = [
-        RoadClass::A,
-        RoadClass::B,
-        RoadClass::C,
-        RoadClass::D,
-        RoadClass::E,
-    ];
+    let events = owned(&SOAK_EVENTS);
     let runs = (hours * 3600.0 / SOAK_RUN_S).ceil().max(0.0) as usize;
     (0..runs)
-        .map(|i| {
-            let cycle = cycles
-                .get(i % cycles.len())
-                .copied()
-                .unwrap_or(Cycle::Mixed);
-            let (name, specs) = events
-                .get((i / cycles.len()) % events.len())
-                .copied()
-                .unwrap_or(("none", &[]));
-            let mut cfg = SimConfig::new(cycle, SOAK_RUN_S, 900_000 + i as u64);
-            cfg.faults = specs.iter().filter_map(|e| e.parse().ok()).collect();
-            let road = (i % 4 == 3).then(|| classes.get((i / 4) % classes.len()).copied());
-            cfg.road_class = road.flatten();
-            let label = match cfg.road_class {
-                Some(c) => format!("{cycle:?}, {name}, road {c:?}"),
-                None => format!("{cycle:?}, {name}"),
-            };
-            (label.to_lowercase(), cfg)
+        .map(|i| soak_run(i, 900_000 + i as u64, &events))
+        .collect()
+}
+
+/// The soak's event sets scaled to a car of `curb_mass_kg`: passengers of 75 kg and
+/// luggage as on every car; an overload of half the curb mass at the centre; a front-heavy
+/// payload of a quarter of it on the front axle (the driver's and front passenger's side of
+/// a van, a load in the footwells); a heavy boot of a fifth of it behind the rear axle; a
+/// braked trailer of 0.75 of it (a car's towing limit is about its own mass), all rounded
+/// to 5 kg.
+pub fn scaled_soak_events(curb_mass_kg: f64) -> Vec<(String, Vec<String>)> {
+    let kg = |share: f64| ((curb_mass_kg * share / 5.0).round() * 5.0) as i64;
+    let (half, quarter, fifth, trailer) = (kg(0.5), kg(0.25), kg(0.2), kg(0.75));
+    let mut events = owned(&SOAK_EVENTS);
+    for (name, specs) in &mut events {
+        match name.as_str() {
+            "overload" => *specs = vec![format!("load:+{half}kg:center@1500s")],
+            "trailer" => {
+                *specs = vec![
+                    format!("trailer:+{trailer}kg@1800s"),
+                    format!("trailer:-{trailer}kg@5400s"),
+                ]
+            }
+            _ => {}
+        }
+    }
+    events.push((
+        "front payload".into(),
+        vec![
+            format!("load:+{quarter}kg:front@1500s"),
+            format!("load:-{quarter}kg:front@4800s"),
+        ],
+    ));
+    events.push((
+        "heavy boot".into(),
+        vec![format!("load:+{fifth}kg:trunk@1200s")],
+    ));
+    events
+}
+
+/// The soak spread over a fleet: `hours` of driving (whole 2 h runs), run `i` on vehicle
+/// `(11 i + i / 81) mod n` (every vehicle every `n` runs, shifted each 81 runs so that each
+/// meets every cycle and event set), with the event sets scaled to its curb mass
+/// ([`scaled_soak_events`]). Each run comes with its label and the index of its vehicle.
+pub fn fleet_soak_hours(
+    hours: f64,
+    vehicles: &[itpms_core::VehicleDescription],
+) -> Vec<(String, usize, SimConfig)> {
+    let n = vehicles.len();
+    if n == 0 {
+        return Vec::new();
+    }
+    let runs = (hours * 3600.0 / SOAK_RUN_S).ceil().max(0.0) as usize;
+    (0..runs)
+        .filter_map(|i| {
+            let v = (11 * i + i / 81) % n;
+            let vehicle = vehicles.get(v)?;
+            let events = scaled_soak_events(vehicle.curb_mass_kg);
+            let (label, mut cfg) = soak_run(i, 1_900_000 + i as u64, &events);
+            cfg.vehicle = vehicle.clone();
+            Some((label, v, cfg))
         })
         .collect()
 }
@@ -489,5 +562,84 @@ pub mod road_input {
             let drop = 1.0 - after / before;
             assert!((drop - 0.30).abs() < 0.01, "{drop}");
         }
+    }
+}
+
+#[cfg(test)]
+mod soak_tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::faults::FaultKind;
+    use crate::fleet::Fleet;
+
+    /// The default car's soak is the one its figures were measured on.
+    #[test]
+    fn the_default_soak_keeps_its_runs() {
+        let runs = soak_hours(20.0);
+        assert_eq!(runs.len(), 10);
+        assert_eq!(runs[0].1.seed, 900_000);
+        assert_eq!(runs[3].0, "mountain, none, road a");
+        let overload = soak_hours(60.0)
+            .into_iter()
+            .find(|(l, _)| l.contains("overload"))
+            .unwrap();
+        assert!(matches!(
+            overload.1.faults[0].kind,
+            FaultKind::Load(mass_kg, _) if mass_kg == 400.0
+        ));
+    }
+
+    /// Over the fleet, every vehicle drives, meets most cycles and event sets, and its loads
+    /// are its own: half its curb mass at most, a quarter on the front axle, a trailer of
+    /// three quarters of it.
+    #[test]
+    fn the_fleet_soak_reaches_every_vehicle_with_its_own_loads() {
+        let vehicles: Vec<_> = Fleet::standard()
+            .variants()
+            .into_iter()
+            .map(|v| v.vehicle)
+            .collect();
+        let runs = fleet_soak_hours(2000.0, &vehicles);
+        assert_eq!(runs.len(), 1000);
+        for v in 0..vehicles.len() {
+            let mine: Vec<_> = runs.iter().filter(|(_, i, _)| *i == v).collect();
+            assert!(mine.len() >= 20, "vehicle {v}: {} runs", mine.len());
+            let mut cycles: Vec<_> = mine.iter().map(|(_, _, c)| c.cycle).collect();
+            cycles.dedup();
+            cycles.sort_by_key(|c| format!("{c:?}"));
+            cycles.dedup();
+            assert!(cycles.len() >= 6, "vehicle {v}: cycles {cycles:?}");
+            let mut events: Vec<&str> = mine
+                .iter()
+                .filter_map(|(l, _, _)| l.split(", ").nth(1))
+                .collect();
+            events.sort();
+            events.dedup();
+            assert!(events.len() >= 7, "vehicle {v}: events {events:?}");
+        }
+        for (label, i, cfg) in &runs {
+            let curb = vehicles[*i].curb_mass_kg;
+            assert_eq!(cfg.vehicle, vehicles[*i]);
+            for f in &cfg.faults {
+                match f.kind {
+                    FaultKind::Load(mass_kg, _) => {
+                        assert!(mass_kg.abs() <= 0.5 * curb + 2.5, "{label}: {mass_kg} kg")
+                    }
+                    FaultKind::Trailer(mass_kg) => {
+                        assert!((mass_kg.abs() - 0.75 * curb).abs() <= 2.5, "{label}")
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let front = runs
+            .iter()
+            .find(|(l, _, _)| l.contains("front payload"))
+            .unwrap();
+        let curb = vehicles[front.1].curb_mass_kg;
+        assert!(front.2.faults.iter().any(|f| matches!(
+            f.kind,
+            FaultKind::Load(mass_kg, _) if (mass_kg - 0.25 * curb).abs() <= 2.5
+        )));
     }
 }
