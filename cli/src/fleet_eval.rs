@@ -128,7 +128,7 @@ fn scenarios_of(v: &Variant, seeds: u64) -> Vec<Scenario> {
     let done = onset + 120.0;
     let fraction = f64::from(FLEET_DEFLATION_PCT) / 100.0;
     let mut out = Vec::new();
-    let mut seed = 70_000 + 100 * v.number as u64;
+    let mut seed = 1_000_000 + 1000 * v.number as u64;
     let multi = WheelSet::all_non_empty().into_iter().filter(|s| {
         matches!(
             s.pattern(),
@@ -136,7 +136,7 @@ fn scenarios_of(v: &Variant, seeds: u64) -> Vec<Scenario> {
         )
     });
     for wheels in multi {
-        for _ in 0..seeds.max(1) {
+        for _ in 0..seeds {
             seed += 1;
             out.push(Scenario {
                 wrong: Wrong::Tyres(wheels, FLEET_DEFLATION_PCT),
@@ -178,6 +178,12 @@ fn record(v: &Variant, r: &RunResult) -> FleetRun {
 
 /// The pattern matrix over the fleet.
 fn patterns(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Result<(), String> {
+    if !(1..=99).contains(&args.seeds) {
+        return Err(format!(
+            "--seeds {}: 1 to 99 seeds per pattern and vehicle on the fleet",
+            args.seeds
+        ));
+    }
     let mut jobs = Vec::new();
     for (i, (v, c)) in variants.iter().zip(configs).enumerate() {
         let threshold = decision_threshold(c);
