@@ -52,7 +52,9 @@ pub struct SpectrumParams {
     pub window_blocks: u32,
     /// Estimates averaged into the reference after a reset.
     pub learn_windows: u32,
-    /// Least peak prominence (peak over band mean) for an estimate to count.
+    /// Least peak prominence (peak over band mean) for an estimate to count (2: chosen on
+    /// the fleet's tuning half, where at 3 the rear wheels of light front-heavy cars had
+    /// learned 5 to 12 of their 20 windows after the 20 min before an FMVSS 138 deflation).
     pub min_prominence: f64,
     /// Half width of the bands left out around each harmonic of the wheel's rotation, Hz.
     pub mask_half_width_hz: f64,
@@ -84,7 +86,7 @@ impl Default for SpectrumParams {
             block_s: 2.0,
             window_blocks: 15,
             learn_windows: 20,
-            min_prominence: 3.0,
+            min_prominence: 2.0,
             mask_half_width_hz: 1.0,
             outlier_hz: 3.0,
             design_loss: 0.2,
