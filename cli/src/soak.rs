@@ -164,32 +164,8 @@ pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String>
         malfunction_hours / driving_hours.max(1e-9) * 100.0,
         detail.iter().filter(|r| r.malfunction_s > 0.0).count()
     );
-    // Per cycle.
-    let mut cycles: Vec<String> = Vec::new();
-    for r in &detail {
-        let c = r.label.split(',').next().unwrap_or("").to_string();
-        if !cycles.contains(&c) {
-            cycles.push(c);
-        }
-    }
-    println!(
-        "  {:12} {:>6} {:>9} {:>7} {:>13}",
-        "cycle", "runs", "driving_h", "alarms", "malfunction_h"
-    );
-    for c in &cycles {
-        let sub: Vec<&SoakRun> = detail
-            .iter()
-            .filter(|r| r.label.starts_with(c.as_str()))
-            .collect();
-        println!(
-            "  {:12} {:>6} {:>9.1} {:>7} {:>13.2}",
-            c,
-            sub.len(),
-            sub.iter().map(|r| r.driving_h).sum::<f64>(),
-            sub.iter().filter(|r| r.tell_tale_at_s.is_some()).count(),
-            sub.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0
-        );
-    }
+    print_by("cycle", &detail, 0);
+    print_by("events", &detail, 1);
     print_halves(&detail);
     for r in detail.iter().filter(|r| {
         r.tell_tale_at_s.is_some() || r.suspension_findings > 0 || r.malfunction_s > 0.0
@@ -245,6 +221,34 @@ fn print_halves(detail: &[SoakRun]) {
             sub.iter().filter(|r| r.tell_tale_at_s.is_some()).count(),
             malfunction,
             malfunction / driving.max(1e-9) * 100.0
+        );
+    }
+}
+
+/// Driving, false alarms and malfunction time per value of the label's `part`-th field
+/// (0: the cycle, 1: the events).
+fn print_by(what: &str, detail: &[SoakRun], part: usize) {
+    let key = |r: &SoakRun| r.label.split(", ").nth(part).unwrap_or("").to_string();
+    let mut keys: Vec<String> = Vec::new();
+    for r in detail {
+        let k = key(r);
+        if !keys.contains(&k) {
+            keys.push(k);
+        }
+    }
+    println!(
+        "  {:14} {:>6} {:>9} {:>7} {:>13}",
+        what, "runs", "driving_h", "alarms", "malfunction_h"
+    );
+    for k in &keys {
+        let sub: Vec<&SoakRun> = detail.iter().filter(|r| &key(r) == k).collect();
+        println!(
+            "  {:14} {:>6} {:>9.1} {:>7} {:>13.2}",
+            k,
+            sub.len(),
+            sub.iter().map(|r| r.driving_h).sum::<f64>(),
+            sub.iter().filter(|r| r.tell_tale_at_s.is_some()).count(),
+            sub.iter().map(|r| r.malfunction_s).sum::<f64>() / 3600.0
         );
     }
 }
