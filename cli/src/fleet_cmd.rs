@@ -73,6 +73,23 @@ pub fn fleet_config(config: &Config) -> Result<(), String> {
     Ok(())
 }
 
+/// `config` with each variant's vehicle described, every one checked to build before
+/// anything is simulated.
+pub fn variant_configs(config: &Config, variants: &[Variant]) -> Result<Vec<Config>, String> {
+    variants
+        .iter()
+        .map(|v| {
+            let c = config
+                .clone()
+                .with_vehicle(v.vehicle.clone())
+                .map_err(|e| e.to_string())?;
+            c.build(&Registry::builtin())
+                .map_err(|e| format!("{}: {e}", v.vehicle.name))?;
+            Ok(c)
+        })
+        .collect()
+}
+
 /// A progress bar over `n` runs.
 pub fn progress(n: usize, what: &str) -> Result<ProgressBar, String> {
     let bar = ProgressBar::new(n as u64);
@@ -89,15 +106,9 @@ pub fn progress(n: usize, what: &str) -> Result<ProgressBar, String> {
 pub fn regulation(args: &RegulationArgs, config: Config) -> Result<(), String> {
     fleet_config(&config)?;
     let variants = variants(args.vehicles.as_deref())?;
+    let configs = variant_configs(&config, &variants)?;
     let mut jobs = Vec::new();
-    for (i, v) in variants.iter().enumerate() {
-        let c = config
-            .clone()
-            .with_vehicle(v.vehicle.clone())
-            .map_err(|e| e.to_string())?;
-        // Fail on a configuration this vehicle cannot take before simulating anything.
-        c.build(&Registry::builtin())
-            .map_err(|e| format!("{}: {e}", v.vehicle.name))?;
+    for (i, (v, c)) in variants.iter().zip(&configs).enumerate() {
         for t in tests_of(&v.vehicle, args.seed) {
             jobs.push((i, c.clone(), t));
         }

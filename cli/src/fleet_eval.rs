@@ -3,7 +3,7 @@
 //! even variants, on which parameters are chosen; test: the odd ones).
 
 use itpms_core::{Pattern, WheelSet};
-use itpms_detectors::{Config, Registry};
+use itpms_detectors::Config;
 use itpms_sim::fleet::{Half, SensorSet, Variant};
 use itpms_sim::harness::{fleet_soak_hours, par_map};
 use itpms_sim::procedure::{DEFLATION_STOP_S, WARM_SOAK_S, deflation_faults};
@@ -13,7 +13,7 @@ use serde::Serialize;
 use crate::evaluate_cmd::{
     EvaluateArgs, RunResult, Scenario, Suite, Wrong, decision_threshold, percentile, run_scenario,
 };
-use crate::fleet_cmd::{fleet_config, progress, variants};
+use crate::fleet_cmd::{fleet_config, progress, variant_configs, variants};
 use crate::soak::{SoakJob, check_hours, run_jobs};
 
 /// The deflation of the fleet's multi-tyre patterns, %.
@@ -87,17 +87,7 @@ pub struct FleetEvaluation {
 pub fn run(args: &EvaluateArgs, config: Config) -> Result<(), String> {
     fleet_config(&config)?;
     let variants = variants(args.vehicles.as_deref())?;
-    let mut configs = Vec::with_capacity(variants.len());
-    for v in &variants {
-        let c = config
-            .clone()
-            .with_vehicle(v.vehicle.clone())
-            .map_err(|e| e.to_string())?;
-        // Fail on a configuration this vehicle cannot take before simulating anything.
-        c.build(&Registry::builtin())
-            .map_err(|e| format!("{}: {e}", v.vehicle.name))?;
-        configs.push(c);
-    }
+    let configs = variant_configs(&config, &variants)?;
     if args.suite == Suite::Soak {
         return soak(args, &variants, &configs);
     }
