@@ -51,6 +51,22 @@ use serde::{Deserialize, Serialize};
 use itpms_core::inputs::{BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long};
 use itpms_core::{RoadLoad, VehicleDescription, VehicleGeometry};
 
+/// Terms of the side-contrast model: `[1, a_y, a_t a_y]`.
+const SIDE_TERMS: usize = 3;
+/// Time constant of the yaw rate that makes the lateral acceleration of the side-contrast
+/// model, s. The yaw rate's tick-to-tick noise enters the cornering compensation as well
+/// (a contrast error of `-track n / v`); in a regressor sharing it, it would teach the model
+/// a spurious slope of about `-track / v^2` (-0.009 per m/s^2 at 13 m/s, larger than the
+/// lateral load transfer's own, +0.001) wherever the curves are gentle, as on the straights
+/// of a town drive. Smoothed over this time (about 25 ticks) its share of the regressor's
+/// variance falls fifty-fold, and the lateral load transfer it models lags the curve by
+/// about as much (the body rolls in 0.1-0.2 s).
+const YAW_SMOOTHING_S: f64 = 0.3;
+/// Memory of the block-to-block scatter of each wheel's radius, s of valid driving: how the
+/// spread of the evidence follows the road and the speed after learning (town traffic at
+/// 30 km/h scatters the 1 s blocks several times as much as the open road the tyres may have
+/// been learned on).
+const SCATTER_MEMORY_S: f64 = 300.0;
 /// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
 const AXLE_FLOOR: f64 = 0.001;
 /// Uncertainty of the axle contrast in a block that did not see it, fraction of radius.
@@ -248,7 +264,8 @@ impl RadiusParams {
             side_sd: [Welford::default(); 2],
             axle_sd_blocks: Welford::default(),
             smoothed: PerWheel::splat(0.0),
-            smoothed_init: false,
+            scatter: PerWheel::splat(f64::NAN),
+            last_block: PerWheel::splat(f64::NAN),
             gps_baseline: Welford::default(),
             gps_dev: 0.0,
             gps_fixes: 0,
@@ -257,6 +274,7 @@ impl RadiusParams {
             slip_excess: 0.0,
             excess_time_s: f64::NEG_INFINITY,
             last_contrasts: [0.0; 3],
+            yaw_smoothed_radps: f64::NAN,
             cusum: PerWheel::splat(cusum),
         })
     }
@@ -274,7 +292,7 @@ pub struct RadiusDeviation {
     /// m/s^2; derived from the side-contrast models, not stored.
     lat_range_mps2: f64,
     /// Side-contrast models, front and rear (frozen after learning).
-    side: [Rls<3>; 2],
+    side: [Rls<SIDE_TERMS>; 2],
     /// Axle-contrast model `[intercept, slip slope]` (tracked with forgetting).
     axle: Rls<2>,
     axle_baseline: f64,
@@ -294,7 +312,12 @@ pub struct RadiusDeviation {
     /// Spread of the axle-contrast block residuals at the end of learning.
     axle_sd_blocks: Welford,
     smoothed: PerWheel<f64>,
-    smoothed_init: bool,
+    /// Per wheel, the running block-to-block variance of its block radius (half the mean
+    /// squared difference of consecutive blocks: a step in the radius moves one difference,
+    /// not the variance), fraction^2; NaN until the first block after learning.
+    scatter: PerWheel<f64>,
+    /// Per wheel, the previous block's radius residual (NaN when there is none to compare).
+    last_block: PerWheel<f64>,
     gps_baseline: Welford,
     gps_dev: f64,
     gps_fixes: u64,
@@ -303,13 +326,15 @@ pub struct RadiusDeviation {
     slip_excess: f64,
     excess_time_s: f64,
     last_contrasts: [f64; 3],
+    /// The yaw rate smoothed over [`YAW_SMOOTHING_S`] (NaN until the first tick), rad/s.
+    yaw_smoothed_radps: f64,
     cusum: PerWheel<Cusum>,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
 /// `(sum phi phi^T + I)^-1` with `phi = [1, a_y, a_t a_y]`, so its inverse holds the number of
 /// ticks and the sum of `a_y^2` it was learned on. Unbounded if that cannot be told.
-fn learned_lat_range(model: &Rls<3>) -> f64 {
+fn learned_lat_range(model: &Rls<SIDE_TERMS>) -> f64 {
     let Some(info) = model.covariance().try_inverse() else {
         return f64::INFINITY;
     };
@@ -395,6 +420,22 @@ impl RadiusDeviation {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// Updates wheel `w`'s block-to-block scatter with its new block residual `block` (the
+    /// model variance `model` starts it) and returns it.
+    fn block_scatter(&mut self, w: Wheel, block: f64, model: f64, elapsed_s: f64) -> f64 {
+        let last = core::mem::replace(&mut self.last_block[w], block);
+        let scatter = &mut self.scatter[w];
+        if !scatter.is_finite() {
+            *scatter = model;
+        }
+        if last.is_finite() {
+            let d = block - last;
+            let k = (elapsed_s / SCATTER_MEMORY_S).min(1.0);
+            *scatter += k * (0.5 * d * d - *scatter);
+        }
+        *scatter
+    }
+
     /// Empties the sums of the block in progress.
     fn clear_block_sums(&mut self) {
         self.block_side = [0.0; 2];
@@ -427,16 +468,24 @@ impl Detector for RadiusDeviation {
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         let p = self.params;
         let car = self.car;
-        if let Err(reason) = self.clock.advance(sample.time_s) {
-            if reason == Unavailable::TimeGap {
-                self.block.forget();
-                self.clear_block_sums();
+        let step_s = match self.clock.advance(sample.time_s) {
+            Ok(step) => step,
+            Err(reason) => {
+                if reason == Unavailable::TimeGap {
+                    self.block.forget();
+                    self.clear_block_sums();
+                    self.yaw_smoothed_radps = f64::NAN;
+                    self.last_block = PerWheel::splat(f64::NAN);
+                }
+                return Evidence::unavailable(reason);
             }
-            return Evidence::unavailable(reason);
-        }
+        };
         let inputs = match WheelInputs::read(sample, &car.geometry, p.limits.min_speed_mps) {
             Ok(i) => i,
-            Err(reason) => return Evidence::unavailable(reason),
+            Err(reason) => {
+                self.yaw_smoothed_radps = f64::NAN;
+                return Evidence::unavailable(reason);
+            }
         };
         let a_x = match read_accel_long(sample) {
             Ok(a) => a,
@@ -444,6 +493,15 @@ impl Detector for RadiusDeviation {
         };
         let v = inputs.speed_mps;
         let a_y = v * inputs.yaw_radps;
+        // The lateral acceleration the side-contrast model sees (see [`YAW_SMOOTHING_S`]).
+        self.yaw_smoothed_radps = match step_s {
+            Some(dt) if self.yaw_smoothed_radps.is_finite() => {
+                let k = (dt / YAW_SMOOTHING_S).min(1.0);
+                self.yaw_smoothed_radps + k * (inputs.yaw_radps - self.yaw_smoothed_radps)
+            }
+            _ => inputs.yaw_radps,
+        };
+        let a_y_model = v * self.yaw_smoothed_radps;
         let a_t = car.road_load.tractive_accel_mps2(a_x, v);
         // Slip control means low friction: the driven wheels' slip stops following the
         // learned slope for a while.
@@ -457,7 +515,7 @@ impl Detector for RadiusDeviation {
         let contrast = [log_r.fl - log_r.fr, log_r.rl - log_r.rr];
         let axle = 0.5 * (log_r.fl + log_r.fr - log_r.rl - log_r.rr);
         // The less loaded wheel of the driven axle slips more under traction in a turn.
-        let phi_side = SVector::from([1.0, a_y, a_t * a_y]);
+        let phi_side = SVector::from([1.0, a_y_model, a_t * a_y_model]);
         let phi_axle = SVector::from([1.0, a_t]);
         // Driven wheels slipping far beyond the learned slope (ice, snow) also mean low
         // friction.
@@ -472,7 +530,7 @@ impl Detector for RadiusDeviation {
             }
         }
         if sample.time_s < self.low_friction_until_s
-            || (self.learned() && libm::fabs(a_y) > self.lat_range_mps2)
+            || (self.learned() && libm::fabs(a_y_model) > self.lat_range_mps2)
         {
             return Evidence::unavailable(Unavailable::OutsideConditions);
         }
@@ -599,15 +657,14 @@ impl Detector for RadiusDeviation {
         let axle_radius =
             libm::copysign((libm::fabs(axle_change) - slip_band).max(0.0), axle_change);
         let block_mean = wheels_from_contrasts(front, rear, axle_radius);
+        // From the learned radii (zero by construction), not from the first block: one
+        // block's outlier (a stop-and-go start at 30 km/h moved an axle contrast by 1 %)
+        // would otherwise stand in the offset for minutes and count as a decrease on every
+        // wheel.
         let k = (elapsed / p.smoothing_s).min(1.0);
         for w in Wheel::ALL {
-            self.smoothed[w] = if self.smoothed_init {
-                self.smoothed[w] + k * (block_mean[w] - self.smoothed[w])
-            } else {
-                block_mean[w]
-            };
+            self.smoothed[w] += k * (block_mean[w] - self.smoothed[w]);
         }
-        self.smoothed_init = true;
         let offset = self.offset();
         // The slip slope follows the friction; while it differs from the learned one, the
         // intercept is only as good as the slope change times the traction it was seen at.
@@ -639,8 +696,9 @@ impl Detector for RadiusDeviation {
             // The block mean of correlated ticks: about one independent value per
             // `TICK_CORRELATION` ticks.
             let within = moments[w].variance() * TICK_CORRELATION / n;
-            let sigma =
-                libm::sqrt((0.25 * side_var + 0.25 * axle_var).max(within)).max(p.sigma_floor);
+            let model = 0.25 * side_var + 0.25 * axle_var;
+            let scatter = self.block_scatter(w, block_mean[w], model, elapsed);
+            let sigma = libm::sqrt(model.max(within).max(scatter)).max(p.sigma_floor);
             let decrease = -(block_mean[w] + offset);
             // Decrease `shift` against the edge of the tolerated band.
             let (tolerance, shift) = (car.tolerance[w], car.shift[w]);
@@ -684,7 +742,8 @@ impl Detector for RadiusDeviation {
             w.f64s(&s.to_parts());
         }
         w.f64s(&self.smoothed.into_array())
-            .bool(self.smoothed_init)
+            // Where a flag of an earlier layout was.
+            .bool(true)
             .f64s(&self.gps_baseline.to_parts())
             .f64(self.gps_dev)
             .u64(self.gps_fixes)
@@ -698,7 +757,9 @@ impl Detector for RadiusDeviation {
             .f64(self.low_friction_until_s)
             .f64(self.slip_excess)
             .f64(self.excess_time_s)
-            .f64(self.clock.last_s());
+            .f64(self.clock.last_s())
+            .f64(self.yaw_smoothed_radps)
+            .f64s(&self.scatter.into_array());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -706,8 +767,8 @@ impl Detector for RadiusDeviation {
         let mut next = self.clone();
         next.learned_s = r.f64()?;
         for m in &mut next.side {
-            let mut theta = [0.0; 3];
-            let mut cov = [0.0; 9];
+            let mut theta = [0.0; SIDE_TERMS];
+            let mut cov = [0.0; SIDE_TERMS * SIDE_TERMS];
             r.f64s(&mut theta)?;
             r.f64s(&mut cov)?;
             m.set(SVector::from(theta), SMatrix::from_column_slice(&cov))?;
@@ -734,7 +795,7 @@ impl Detector for RadiusDeviation {
         let mut smoothed = [0.0; 4];
         r.f64s(&mut smoothed)?;
         next.smoothed = PerWheel::from_array(smoothed);
-        next.smoothed_init = r.bool()?;
+        r.bool()?;
         r.f64s(&mut parts)?;
         next.gps_baseline = Welford::from_parts(parts);
         next.gps_dev = r.f64()?;
@@ -750,6 +811,12 @@ impl Detector for RadiusDeviation {
         let slip_excess = r.f64()?;
         let excess_time_s = r.f64()?;
         let last_s = r.f64()?;
+        // Absent from the states of older versions: it starts afresh.
+        let yaw_smoothed_radps = if r.is_empty() { f64::NAN } else { r.f64()? };
+        let mut scatter = [f64::NAN; 4];
+        if !r.is_empty() {
+            r.f64s(&mut scatter)?;
+        }
         r.finish()?;
         if !(next.learned_s.is_finite()
             && next.gps_dev.is_finite()
@@ -785,6 +852,9 @@ impl Detector for RadiusDeviation {
             excess_time_s
         };
         next.clock.resume_at(last_s);
+        next.yaw_smoothed_radps = yaw_smoothed_radps;
+        next.scatter = PerWheel::from_array(scatter.map(|x| if x >= 0.0 { x } else { f64::NAN }));
+        next.last_block = PerWheel::splat(f64::NAN);
         *self = next;
         Ok(())
     }

@@ -200,30 +200,18 @@ fn radius_deviation_has_no_false_detection_in_50_fault_free_hours() {
 /// Tyres learned on snow (a slip slope about three times the dry one), then a stretch where
 /// the friction differs: at steady traction the changed slip moves the axle contrast by
 /// 0.6-1 % of radius, more than a -20 % tyre does. The detector does not take it for the rear
-/// tyres deflating; without the slip dead band (`slip_slope_spread` 0) it does, 30 s after
-/// learning (a fault-free winter drive of the soak, seed 900022).
+/// tyres deflating (a fault-free winter drive of the soak, seed 900022). Without the slip
+/// dead band (`slip_slope_spread` 0) it took the rear tyres for flat 30 s after learning as
+/// long as the evidence's spread was the learning's alone; with the block-to-block scatter
+/// in the spread this drive no longer shows that, so only the detector as configured is
+/// asserted here.
 #[test]
 fn a_slip_change_on_snow_is_not_a_deflation() {
-    let run = |slip_slope_spread: f64| {
-        let mut cfg = SimConfig::new(Cycle::Winter, 1500.0, 900_022);
-        cfg.faults.push("load:+40kg:trunk@1200s".parse().unwrap());
-        let mut d = RadiusParams {
-            slip_slope_spread,
-            ..RadiusParams::default()
-        }
-        .build()
-        .unwrap();
-        run_detector(cfg, &mut d, RadiusDeviation::alarm, 0.0)
-            .unwrap()
-            .first_alarm
-    };
-    assert_eq!(run(RadiusParams::default().slip_slope_spread), None);
-    let (at, wheels) = run(0.0).expect("without the dead band the rear tyres are taken as flat");
-    let rear = WheelSet::axle(itpms_core::Axle::Rear);
-    assert!(
-        !wheels.is_empty() && rear.union(wheels) == rear,
-        "{wheels:?} at {at} s"
-    );
+    let mut cfg = SimConfig::new(Cycle::Winter, 1500.0, 900_022);
+    cfg.faults.push("load:+40kg:trunk@1200s".parse().unwrap());
+    let mut d = RadiusDeviation::new().unwrap();
+    let out = run_detector(cfg, &mut d, RadiusDeviation::alarm, 0.0).unwrap();
+    assert_eq!(out.first_alarm, None);
 }
 
 /// Tyres learned on near-straight roads (RMS lateral acceleration 0.25 m/s^2 in the first
