@@ -62,6 +62,12 @@ pub struct SpectrumParams {
     pub outlier_hz: f64,
     /// The share of its air a tyre has lost that the test is designed for (0.2: -20 %).
     pub design_loss: f64,
+    /// While monitoring, an estimate further from the reference than this many designed
+    /// drops (`shift_hz`) is a spurious peak and left out (2.5: 3.7 Hz on the default tyre,
+    /// whose designed drop is 1.5 Hz; chosen on the fleet's tuning half, where the rear
+    /// wheels of a front-heavy saloon peaked 8 Hz low now and then and named a neighbour of
+    /// the punctured tyre).
+    pub spurious_shifts: f64,
     /// The share of the resonance drop the torsional mode's model gives at that loss that
     /// the test is designed for (the spectral peak of the road-excited mode moves less than
     /// the mode: 0.65 gives 1.5 Hz of the default tyre's 2.3 Hz).
@@ -90,6 +96,7 @@ impl Default for SpectrumParams {
             mask_half_width_hz: 1.0,
             outlier_hz: 3.0,
             design_loss: 0.2,
+            spurious_shifts: 2.5,
             shift_share: 0.65,
             tolerance_share: 0.2,
             sigma_floor_hz: 0.5,
@@ -177,6 +184,7 @@ impl SpectrumParams {
             10_000.0,
         )?;
         Error::check_positive("min_prominence", self.min_prominence)?;
+        Error::check_positive("spurious_shifts", self.spurious_shifts)?;
         Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
         Error::check_positive("outlier_hz", self.outlier_hz)?;
         Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
@@ -506,7 +514,13 @@ impl Detector for WheelSpectrum {
             }
             let reference = *reference;
             let sigma = reference.sd().max(p.sigma_floor_hz);
-            // A drop, clipped so that one odd window cannot decide.
+            // A peak further from the reference than a deflation moves it is a spurious one
+            // (a lightly excited wheel's spectrum on a smooth road peaks at the band's edges
+            // now and then: 42 and 72 Hz beside a 50 Hz resonance); the drop of the others is
+            // clipped so that one odd window cannot decide.
+            if libm::fabs(reference.mean - f) > p.spurious_shifts * self.car.shift_hz {
+                continue;
+            }
             let drop = (reference.mean - f).clamp(-4.0 * sigma, 4.0 * sigma);
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
             let llr = gaussian_shift_llr(drop - tolerance, shift - tolerance, sigma);

@@ -4,11 +4,11 @@
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
 use itpms_core::{
-    Detector, PerWheel, Signal, Unavailable, VehicleContext, VehicleSample, WheelSet,
+    Block, Detector, PerWheel, Signal, Unavailable, VehicleContext, VehicleSample, WheelSet,
 };
 use itpms_sim::harness::{fault_free_hours, par_map, run_detector, score};
 use itpms_sim::{Cycle, SimConfig};
-use itpms_wheel_spectrum::WheelSpectrum;
+use itpms_wheel_spectrum::{SpectrumParams, WheelSpectrum};
 
 const FAULT_AT_S: f64 = 1200.0;
 const RAMP_S: f64 = 60.0;
@@ -177,4 +177,113 @@ mod random_input {
             }
         }
     }
+}
+
+/// The high-rate wheel speed of four wheels rolling at 25 m/s whose torsional resonance is
+/// at `resonance_hz`: white noise through a lightly damped resonator, sampled at 1 kHz.
+struct Resonant {
+    state: [[f64; 2]; 4],
+    rng: u64,
+    time_s: f64,
+}
+
+impl Resonant {
+    const RATE_HZ: f64 = 1000.0;
+    const TICK: usize = 12;
+    const OMEGA_RADPS: f64 = 25.0 / 0.3;
+
+    fn new() -> Self {
+        Resonant {
+            state: [[0.0; 2]; 4],
+            rng: 0x9e37_79b9_7f4a_7c15,
+            time_s: 0.0,
+        }
+    }
+
+    /// A uniform number in (-0.5, 0.5) (xorshift).
+    fn noise(&mut self) -> f64 {
+        self.rng ^= self.rng << 13;
+        self.rng ^= self.rng >> 7;
+        self.rng ^= self.rng << 17;
+        (self.rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+
+    /// Drives `d` for `seconds` with the resonance at `resonance_hz`; returns the largest
+    /// deflation increment it gave.
+    fn drive(&mut self, d: &mut WheelSpectrum, resonance_hz: f64, seconds: f64) -> f64 {
+        let ctx = VehicleContext::default();
+        let dt = 1.0 / Self::RATE_HZ;
+        let w = 2.0 * std::f64::consts::PI * resonance_hz * dt;
+        let r: f64 = (-0.06 * 2.0 * std::f64::consts::PI * resonance_hz * dt).exp();
+        let (a1, a2) = (2.0 * r * w.cos(), -r * r);
+        let mut largest = f64::NEG_INFINITY;
+        let ticks = (seconds * Self::RATE_HZ / Self::TICK as f64) as usize;
+        for _ in 0..ticks {
+            let mut values = [[0.0; Self::TICK]; 4];
+            for (wheel, v) in values.iter_mut().enumerate() {
+                for x in v.iter_mut() {
+                    let e = self.noise();
+                    let [y1, y2] = self.state[wheel];
+                    let y = a1 * y1 + a2 * y2 + e;
+                    self.state[wheel] = [y, y1];
+                    *x = Self::OMEGA_RADPS + 0.01 * y + 0.002 * self.noise();
+                }
+            }
+            let blocks = values.each_ref().map(|v| Block {
+                start_time_s: self.time_s,
+                sample_period_s: dt,
+                values: v,
+            });
+            self.time_s += Self::TICK as f64 * dt;
+            let sample = VehicleSample {
+                time_s: self.time_s,
+                wheel_speed_radps: PerWheel::splat(Signal::Valid(Self::OMEGA_RADPS)),
+                wheel_speed_high_rate: PerWheel::from_array(blocks.map(Some)),
+                ..VehicleSample::default()
+            };
+            let e = d.update(&sample, &ctx);
+            for (_, h) in e.llr.iter() {
+                largest = largest.max(h[itpms_core::Hypothesis::Deflation]);
+            }
+        }
+        largest
+    }
+}
+
+/// Learned on a 45 Hz resonance, the detector takes a peak 8 Hz lower (more than two and a
+/// half designed drops: a spurious peak at the band's edge) for nothing, and one 2 Hz lower
+/// (a tyre about 25 % down) for a deflation of every wheel. Without the rule the 8 Hz drop,
+/// clipped to four standard deviations, is the strongest evidence of all.
+#[test]
+fn a_peak_far_below_the_reference_is_spurious_and_a_designed_drop_is_not() {
+    let unbounded = SpectrumParams {
+        spurious_shifts: 1e9,
+        ..SpectrumParams::default()
+    };
+    let mut d = unbounded.build().unwrap();
+    let mut bus = Resonant::new();
+    bus.drive(&mut d, 45.0, 700.0);
+    let counted = bus.drive(&mut d, 37.0, 300.0);
+    assert!(counted > 0.0 && !d.alarm().is_empty(), "{counted}");
+
+    let mut d = WheelSpectrum::new().unwrap();
+    let mut bus = Resonant::new();
+    bus.drive(&mut d, 45.0, 700.0);
+    assert!(d.learned(), "learned {:?}", d.learned_windows());
+    let reference = d.reference_hz(25.0);
+    for (w, f) in reference.iter() {
+        assert!((f - 45.0).abs() < 1.0, "{w}: reference {f} Hz");
+    }
+    let spurious = bus.drive(&mut d, 37.0, 300.0);
+    println!("largest increment on the 37 Hz peaks: {spurious}");
+    assert!(spurious <= 0.0, "a spurious peak gave evidence {spurious}");
+    assert!(d.alarm().is_empty());
+    let drop = bus.drive(&mut d, 43.0, 300.0);
+    println!("largest increment on the 43 Hz peaks: {drop}");
+    assert_eq!(
+        d.alarm(),
+        WheelSet::ALL,
+        "estimates {:?}",
+        d.last_estimate_hz()
+    );
 }
