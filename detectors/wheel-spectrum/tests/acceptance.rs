@@ -268,7 +268,7 @@ fn a_peak_far_below_the_reference_is_spurious_and_a_designed_drop_is_not() {
 
     let mut d = WheelSpectrum::new().unwrap();
     let mut bus = Resonant::new();
-    bus.drive(&mut d, 45.0, 700.0);
+    bus.drive(&mut d, 45.0, 900.0);
     assert!(d.learned(), "learned {:?}", d.learned_windows());
     let reference = d.reference_hz(25.0);
     for (w, f) in reference.iter() {
