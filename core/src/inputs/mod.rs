@@ -7,12 +7,12 @@
 //!   [`DrivingLimits`] with [`steady_driving_zone`], what counts as steady driving;
 //!   [`read_accel_long`], the longitudinal acceleration;
 //! - [`BlockTimer`] and [`Welford`]: blocks of valid driving and their running mean and
-//!   variance.
+//!   variance; [`Scatter`]: the spread of consecutive estimates after learning.
 
 mod clock;
 mod wheel_inputs;
 
 pub use clock::TickClock;
 pub use wheel_inputs::{
-    BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long, steady_driving_zone,
+    BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long, steady_driving_zone,
 };

@@ -112,6 +112,60 @@ impl Welford {
     }
 }
 
+/// The running variance of a series from the differences of consecutive values (half their
+/// mean square, forgetting with a gain per value): the spread of a detector's estimates as
+/// the road and the speed change after learning. A step in the series moves one
+/// difference, not the variance, as a fault would.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Scatter {
+    variance: f64,
+    last: f64,
+}
+
+impl Default for Scatter {
+    fn default() -> Self {
+        Scatter {
+            variance: f64::NAN,
+            last: f64::NAN,
+        }
+    }
+}
+
+impl Scatter {
+    /// Adds `x`: the variance starts at `start_variance` and moves by `gain` (in (0, 1]) of
+    /// each new half squared difference; returns it.
+    pub fn add(&mut self, x: f64, start_variance: f64, gain: f64) -> f64 {
+        let last = core::mem::replace(&mut self.last, x);
+        if !self.variance.is_finite() {
+            self.variance = start_variance;
+        }
+        if last.is_finite() && x.is_finite() {
+            let d = x - last;
+            self.variance += gain.clamp(0.0, 1.0) * (0.5 * d * d - self.variance);
+        }
+        self.variance
+    }
+
+    /// Forgets the last value (the next is not compared with it: after a gap).
+    pub fn interrupt(&mut self) {
+        self.last = f64::NAN;
+    }
+
+    /// The state as two numbers (for snapshots): the variance (NaN before the first value)
+    /// and the last value.
+    pub fn to_parts(&self) -> [f64; 2] {
+        [self.variance, self.last]
+    }
+
+    /// Rebuilds from [`to_parts`](Self::to_parts); a variance that is not one starts afresh.
+    pub fn from_parts([variance, last]: [f64; 2]) -> Self {
+        Scatter {
+            variance: if variance >= 0.0 { variance } else { f64::NAN },
+            last,
+        }
+    }
+}
+
 /// Accumulates valid ticks into blocks of a given length of valid driving.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BlockTimer {
@@ -251,4 +305,35 @@ pub fn read_accel_long(sample: &VehicleSample<'_>) -> Result<f64, Unavailable> {
         } else {
             Unavailable::MissingSignal(SignalId::AccelLong)
         })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn scatter_of_white_noise_is_its_variance_and_a_step_moves_it_once() {
+        // Values alternating +-a: each difference is 2a, half its square 2a^2; i.i.d.
+        // values of variance s^2 give differences of variance 2 s^2, half of it s^2.
+        let mut s = Scatter::default();
+        assert_eq!(s.add(1.0, 0.5, 0.1), 0.5);
+        for i in 0..400 {
+            let x = if i % 2 == 0 { -1.0 } else { 1.0 };
+            s.add(x, 0.5, 0.1);
+        }
+        assert!((s.to_parts()[0] - 2.0).abs() < 1e-9);
+        // A constant series after a step: one difference, then the variance decays.
+        let mut s = Scatter::default();
+        s.add(0.0, 0.0, 0.1);
+        assert_eq!(s.add(0.0, 0.0, 0.1), 0.0);
+        let after_step = s.add(10.0, 0.0, 0.1);
+        assert!((after_step - 0.1 * 50.0).abs() < 1e-12);
+        assert!(s.add(10.0, 0.0, 0.1) < after_step);
+        // After an interruption the next value is not compared.
+        s.interrupt();
+        let v = s.to_parts()[0];
+        assert_eq!(s.add(-100.0, 0.0, 0.1), v);
+        assert_eq!(Scatter::from_parts(s.to_parts()), s);
+        assert!(Scatter::from_parts([f64::NAN, 1.0]).to_parts()[0].is_nan());
+    }
 }

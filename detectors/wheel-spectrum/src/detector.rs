@@ -3,7 +3,7 @@
 use alloc::vec::Vec;
 
 use itpms_core::decision::{Cusum, gaussian_shift_llr};
-use itpms_core::inputs::TickClock;
+use itpms_core::inputs::{Scatter, TickClock};
 use itpms_core::{
     ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
     OperatingZone, PerWheel, Signal, SignalId, SignalSet, StateReader, StateWriter, Trapezoid,
@@ -235,8 +235,7 @@ impl SpectrumParams {
             window_speed: (0.0, 0),
             cusum: PerWheel::splat(cusum),
             last_estimate: PerWheel::splat(f64::NAN),
-            scatter: PerWheel::splat(f64::NAN),
-            last_monitored: PerWheel::splat(f64::NAN),
+            scatter: PerWheel::splat(Scatter::default()),
         })
     }
 }
@@ -358,11 +357,10 @@ pub struct WheelSpectrum {
     window_speed: (f64, u32),
     cusum: PerWheel<Cusum>,
     last_estimate: PerWheel<f64>,
-    /// Per wheel, the running window-to-window variance of the monitored estimates (half
-    /// the mean squared difference of consecutive ones), Hz^2; NaN before the first.
-    scatter: PerWheel<f64>,
-    /// Per wheel, the previous monitored estimate (NaN when none), Hz.
-    last_monitored: PerWheel<f64>,
+    /// Per wheel, the window-to-window scatter of the monitored estimates, Hz^2: the
+    /// estimates of a lightly excited wheel wander more from road to road than in the
+    /// windows it learned on.
+    scatter: PerWheel<Scatter>,
 }
 
 impl WheelSpectrum {
@@ -376,23 +374,6 @@ impl WheelSpectrum {
         self.learned
             .iter()
             .all(|(_, bands)| bands.iter().any(|l| l.n >= self.params.learn_windows))
-    }
-
-    /// Updates wheel `w`'s window-to-window scatter with its new monitored estimate `f_hz`
-    /// (the reference's spread `reference_sd_hz` starts it) and returns it, Hz^2: the
-    /// estimates of a lightly excited wheel wander more from road to road than in the
-    /// windows it learned on.
-    fn window_scatter(&mut self, w: Wheel, f_hz: f64, reference_sd_hz: f64) -> f64 {
-        let last = core::mem::replace(&mut self.last_monitored[w], f_hz);
-        let scatter = &mut self.scatter[w];
-        if !scatter.is_finite() {
-            *scatter = reference_sd_hz * reference_sd_hz;
-        }
-        if last.is_finite() {
-            let d = f_hz - last;
-            *scatter += (0.5 * d * d - *scatter) / SCATTER_WINDOWS;
-        }
-        *scatter
     }
 
     /// Whether some wheel is monitored (its reference has `monitor_windows` estimates).
@@ -570,7 +551,9 @@ impl Detector for WheelSpectrum {
             if libm::fabs(reference.mean - f) > p.spurious_shifts * self.car.shift_hz {
                 continue;
             }
-            let sigma = libm::sqrt(self.window_scatter(w, f, reference.sd())).max(sigma);
+            let start = reference.sd() * reference.sd();
+            let scatter = self.scatter[w].add(f, start, 1.0 / SCATTER_WINDOWS);
+            let sigma = libm::sqrt(scatter).max(sigma);
             let drop = (reference.mean - f).clamp(-4.0 * sigma, 4.0 * sigma);
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
             let llr = gaussian_shift_llr(drop - tolerance, shift - tolerance, sigma);
@@ -641,8 +624,9 @@ impl Detector for WheelSpectrum {
                 w.u64(u64::from(l.rejected));
             }
         }
-        w.f64s(&self.scatter.into_array())
-            .f64s(&self.last_monitored.into_array());
+        for (_, s) in self.scatter.iter() {
+            w.f64s(&s.to_parts());
+        }
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -700,10 +684,13 @@ impl Detector for WheelSpectrum {
         }
         // The window-to-window scatter (absent from a state of before it was kept: it
         // starts afresh).
-        let (mut scatter, mut last_monitored) = ([f64::NAN; 4], [f64::NAN; 4]);
+        let mut scatter = PerWheel::splat(Scatter::default());
         if !r.is_empty() {
-            r.f64s(&mut scatter)?;
-            r.f64s(&mut last_monitored)?;
+            for w in Wheel::ALL {
+                let mut parts = [0.0; 2];
+                r.f64s(&mut parts)?;
+                scatter[w] = Scatter::from_parts(parts);
+            }
         }
         r.finish()?;
         if !(rate.is_finite() && rate > 0.0 && speed_sum.is_finite()) {
@@ -733,8 +720,7 @@ impl Detector for WheelSpectrum {
         }
         next.window_speed = (speed_sum, speed_n);
         next.last_estimate = PerWheel::from_array(last);
-        next.scatter = PerWheel::from_array(scatter.map(|x| if x >= 0.0 { x } else { f64::NAN }));
-        next.last_monitored = PerWheel::from_array(last_monitored);
+        next.scatter = scatter;
         next.clock.resume_at(clock_last_s);
         *self = next;
         Ok(())

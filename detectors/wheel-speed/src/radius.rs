@@ -48,7 +48,9 @@ use itpms_core::{
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
-use itpms_core::inputs::{BlockTimer, DrivingLimits, Welford, WheelInputs, read_accel_long};
+use itpms_core::inputs::{
+    BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long,
+};
 use itpms_core::{RoadLoad, VehicleDescription, VehicleGeometry};
 
 /// Terms of the side-contrast model: `[1, a_y, a_t a_y]`.
@@ -264,8 +266,7 @@ impl RadiusParams {
             side_sd: [Welford::default(); 2],
             axle_sd_blocks: Welford::default(),
             smoothed: PerWheel::splat(0.0),
-            scatter: PerWheel::splat(f64::NAN),
-            last_block: PerWheel::splat(f64::NAN),
+            scatter: PerWheel::splat(Scatter::default()),
             gps_baseline: Welford::default(),
             gps_dev: 0.0,
             gps_fixes: 0,
@@ -312,12 +313,8 @@ pub struct RadiusDeviation {
     /// Spread of the axle-contrast block residuals at the end of learning.
     axle_sd_blocks: Welford,
     smoothed: PerWheel<f64>,
-    /// Per wheel, the running block-to-block variance of its block radius (half the mean
-    /// squared difference of consecutive blocks: a step in the radius moves one difference,
-    /// not the variance), fraction^2; NaN until the first block after learning.
-    scatter: PerWheel<f64>,
-    /// Per wheel, the previous block's radius residual (NaN when there is none to compare).
-    last_block: PerWheel<f64>,
+    /// Per wheel, the block-to-block scatter of its block radius since learning.
+    scatter: PerWheel<Scatter>,
     gps_baseline: Welford,
     gps_dev: f64,
     gps_fixes: u64,
@@ -420,22 +417,6 @@ impl RadiusDeviation {
             .fold(f64::INFINITY, f64::min)
     }
 
-    /// Updates wheel `w`'s block-to-block scatter with its new block residual `block` (the
-    /// model variance `model` starts it) and returns it.
-    fn block_scatter(&mut self, w: Wheel, block: f64, model: f64, elapsed_s: f64) -> f64 {
-        let last = core::mem::replace(&mut self.last_block[w], block);
-        let scatter = &mut self.scatter[w];
-        if !scatter.is_finite() {
-            *scatter = model;
-        }
-        if last.is_finite() {
-            let d = block - last;
-            let k = (elapsed_s / SCATTER_MEMORY_S).min(1.0);
-            *scatter += k * (0.5 * d * d - *scatter);
-        }
-        *scatter
-    }
-
     /// Empties the sums of the block in progress.
     fn clear_block_sums(&mut self) {
         self.block_side = [0.0; 2];
@@ -475,7 +456,9 @@ impl Detector for RadiusDeviation {
                     self.block.forget();
                     self.clear_block_sums();
                     self.yaw_smoothed_radps = f64::NAN;
-                    self.last_block = PerWheel::splat(f64::NAN);
+                    for (_, s) in self.scatter.iter_mut() {
+                        s.interrupt();
+                    }
                 }
                 return Evidence::unavailable(reason);
             }
@@ -697,7 +680,8 @@ impl Detector for RadiusDeviation {
             // `TICK_CORRELATION` ticks.
             let within = moments[w].variance() * TICK_CORRELATION / n;
             let model = 0.25 * side_var + 0.25 * axle_var;
-            let scatter = self.block_scatter(w, block_mean[w], model, elapsed);
+            let gain = elapsed / SCATTER_MEMORY_S;
+            let scatter = self.scatter[w].add(block_mean[w], model, gain);
             let sigma = libm::sqrt(model.max(within).max(scatter)).max(p.sigma_floor);
             let decrease = -(block_mean[w] + offset);
             // Decrease `shift` against the edge of the tolerated band.
@@ -759,7 +743,7 @@ impl Detector for RadiusDeviation {
             .f64(self.excess_time_s)
             .f64(self.clock.last_s())
             .f64(self.yaw_smoothed_radps)
-            .f64s(&self.scatter.into_array());
+            .f64s(&self.scatter.into_array().map(|s| s.to_parts()[0]));
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -853,8 +837,8 @@ impl Detector for RadiusDeviation {
         };
         next.clock.resume_at(last_s);
         next.yaw_smoothed_radps = yaw_smoothed_radps;
-        next.scatter = PerWheel::from_array(scatter.map(|x| if x >= 0.0 { x } else { f64::NAN }));
-        next.last_block = PerWheel::splat(f64::NAN);
+        // The next block is not compared with the last one before the snapshot.
+        next.scatter = PerWheel::from_array(scatter.map(|x| Scatter::from_parts([x, f64::NAN])));
         *self = next;
         Ok(())
     }
