@@ -55,13 +55,12 @@ pub struct SpectrumParams {
     /// Estimates averaged into the reference after a reset.
     pub learn_windows: u32,
     /// Estimates a wheel's reference needs before the wheel is monitored (it goes on
-    /// learning up to `learn_windows` meanwhile, on the estimates that do not look like a
-    /// deflation); each wheel is monitored as soon as its own reference has them. 10: on a
+    /// learning up to `learn_windows` meanwhile); each wheel is monitored as soon as its
+    /// own reference has them. 10: on a
     /// light front-heavy compact of the fleet's test half (variant 35) a rear wheel had
     /// learned 11 of its 20 windows in the 20 min before the FMVSS 138 deflation of all four,
     /// and no wheel was monitored until it had all 20, so this value was chosen after
-    /// seeing a test-half failure; on the default car it brings the FMVSS 138 all-four
-    /// detection from 143 s to 113 s.
+    /// seeing a test-half failure.
     pub monitor_windows: u32,
     /// Least peak prominence (peak over band mean) for an estimate to count (2: chosen on
     /// the fleet's tuning half, where at 3 the rear wheels of light front-heavy cars had
@@ -558,13 +557,12 @@ impl Detector for WheelSpectrum {
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
             let llr = gaussian_shift_llr(drop - tolerance, shift - tolerance, sigma);
             self.cusum[w].update(llr, sample.time_s);
-            // The reference goes on learning up to `learn_windows` on what does not look
-            // like a deflation (a reference of `monitor_windows` agreeing estimates did not
-            // begin on a spurious peak: it does not start again).
-            if still_learning
-                && self.cusum[w].statistic() <= 0.0
-                && let Some(r) = self.learned[w].get_mut(band)
-            {
+            // The reference goes on learning up to `learn_windows` (a reference of
+            // `monitor_windows` agreeing estimates did not begin on a spurious peak: it does
+            // not start again). On every estimate within `outlier_hz`: learning only those
+            // that do not look like a deflation biased the reference upwards and stalled it
+            // at 10 windows 0.7 Hz high, which lit the tell-tale in a fault-free town drive.
+            if still_learning && let Some(r) = self.learned[w].get_mut(band) {
                 r.learn(f, p.outlier_hz, false);
             }
             e.add(
