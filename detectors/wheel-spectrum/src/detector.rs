@@ -56,11 +56,10 @@ pub struct SpectrumParams {
     pub learn_windows: u32,
     /// Estimates a wheel's reference needs before the wheel is monitored (it goes on
     /// learning up to `learn_windows` meanwhile); each wheel is monitored as soon as its
-    /// own reference has them. 10: on a
-    /// light front-heavy compact of the fleet's test half (variant 35) a rear wheel had
-    /// learned 11 of its 20 windows in the 20 min before the FMVSS 138 deflation of all four,
-    /// and no wheel was monitored until it had all 20, so this value was chosen after
-    /// seeing a test-half failure.
+    /// own reference has them. 10: on a light front-heavy compact of the fleet's test half
+    /// (variant 35) a rear wheel had learned 11 of its 20 windows in the 20 min before the
+    /// FMVSS 138 deflation of all four, and no wheel was monitored until every wheel had
+    /// all 20; this value was chosen after seeing that test-half failure.
     pub monitor_windows: u32,
     /// Least peak prominence (peak over band mean) for an estimate to count (2: chosen on
     /// the fleet's tuning half, where at 3 the rear wheels of light front-heavy cars had
@@ -312,7 +311,8 @@ struct Learned {
 impl Learned {
     /// Learns `x` unless it lies further than `outlier_hz` from the reference. A reference
     /// that more estimates disagree with than agree began on a spurious peak (the first
-    /// estimate has nothing to be checked against): it starts again from `x`.
+    /// estimate has nothing to be checked against): it starts again from `x` if
+    /// `may_restart` (before the wheel is monitored).
     fn learn(&mut self, x: f64, outlier_hz: f64, may_restart: bool) {
         if self.n >= 1 && libm::fabs(x - self.mean) > outlier_hz {
             self.rejected += 1;
