@@ -10,14 +10,29 @@
 //!   block;
 //! - a spike: a tick more than `spike_fraction` away from the median of the four, reached
 //!   faster than any wheel accelerates (`max_wheel_accel_radps2`; a wheel spinning up under
-//!   traction, which also leaves the median, takes several ticks);
+//!   traction, which also leaves the median, takes several ticks). A spike's tick is always
+//!   dropped, but the wheel is flagged only when spikes recur on a smooth road:
+//!   `spike_events` of them within `spike_window_s`. A failing sensor or connector spikes
+//!   again and again; a wheel that lands after a hop, or strikes a pothole's edge, dips by
+//!   half for a tick now and then (the road's push on the tyre turns the rim against the
+//!   belt), and on a very rough road several times in ten seconds;
 //! - a sustained offset from the other wheel of the same axle: their ratio, smoothed over
 //!   about 2 s (afresh after every stretch below `min_speed_mps`), more than
 //!   `max_offset_fraction` from 1 for `offset_hold_s` of straight, steady driving (no
-//!   braking or slip control, little lateral and longitudinal acceleration) without a break,
-//!   and then flagged for as long as it lasts; a biased sensor shows it at once (traction
-//!   slip on a slippery road moves both wheels of the driven axle, and a hopping wheel on a
-//!   rough road averages out);
+//!   braking or slip control, little lateral and longitudinal acceleration) on a smooth road
+//!   without a break, and then flagged for as long as it lasts; a biased sensor shows it at
+//!   once (traction slip on a slippery road moves both wheels of the driven axle);
+//! - a stuck value: the same bits for as long as the other wheels changed theirs on
+//!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
+//! - a wheel speed the bus flags invalid (or whose message timed out).
+//!
+//! A road is smooth while the ratio of each wheel to its axle partner scatters, tick to tick
+//! about its smoothed value, by less than `rough_scatter` (mean absolute deviation; spike
+//! ticks left out). On class D-E roads a hopping, driven wheel's slip moves its 2 s average
+//! by several per cent for seconds, and its spikes recur: neither is judged there, as an
+//! engine's misfire monitor is held off on rough roads. A failing sensor is flagged once
+//! the road is smoother.
+//!
 //! - a stuck value: the same bits for as long as the other wheels changed theirs on
 //!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
 //! - a wheel speed the bus flags invalid (or whose message timed out).
@@ -38,8 +53,17 @@ pub struct HealthParams {
     pub enabled: bool,
     /// A tick this far from the median of the four wheel speeds is a spike (0.5 = 50 %) if it
     /// got there faster than `max_wheel_accel_radps2` (on very rough roads a hopping wheel
-    /// dips 20 % within a tick).
+    /// dips 20 % within a tick, now and then by half).
     pub spike_fraction: f64,
+    /// This many spikes of one wheel within `spike_window_s` flag it (fewer are dropped
+    /// tick by tick, and the wheel stays valid); at most [`MAX_SPIKE_EVENTS`].
+    pub spike_events: u32,
+    /// The window `spike_events` must fall in, s.
+    pub spike_window_s: f64,
+    /// A road this rough is not judged for offsets or spikes: the mean absolute deviation,
+    /// tick to tick, of a wheel's speed ratio to its axle partner from its smoothed value
+    /// (about 0.5 % on class A-B roads, up to 2.5 % on C, 1-6 % on D, 7-17 % on E).
+    pub rough_scatter: f64,
     /// The fastest a wheel's speed changes, rad/s^2 (a spinning, locking or hopping wheel
     /// reaches several hundred).
     pub max_wheel_accel_radps2: f64,
@@ -62,6 +86,9 @@ impl Default for HealthParams {
         HealthParams {
             enabled: true,
             spike_fraction: 0.5,
+            spike_events: 3,
+            spike_window_s: 10.0,
+            rough_scatter: 0.03,
             max_wheel_accel_radps2: 2000.0,
             max_offset_fraction: 0.03,
             offset_hold_s: 5.0,
@@ -77,6 +104,14 @@ impl HealthParams {
     /// Checks every value, naming the field.
     pub fn check(&self) -> Result<(), Error> {
         Error::check_range("health.spike_fraction", self.spike_fraction, 0.01, 10.0)?;
+        Error::check_range(
+            "health.spike_events",
+            f64::from(self.spike_events),
+            1.0,
+            MAX_SPIKE_EVENTS as f64,
+        )?;
+        Error::check_range("health.spike_window_s", self.spike_window_s, 0.0, 3600.0)?;
+        Error::check_range("health.rough_scatter", self.rough_scatter, 0.001, 1.0)?;
         Error::check_range(
             "health.max_wheel_accel_radps2",
             self.max_wheel_accel_radps2,
@@ -118,6 +153,47 @@ pub struct SignalHealth {
     fault: bool,
     /// Per wheel: its speed over its axle partner's, less 1, smoothed.
     offset: PerWheel<f64>,
+    /// Per wheel: its recent spikes.
+    spikes: PerWheel<SpikeLog>,
+    /// Per wheel: the mean absolute deviation of its ratio from the smoothed offset,
+    /// smoothed alike.
+    scatter: PerWheel<f64>,
+}
+
+/// The most `spike_events` [`HealthParams`] may ask for.
+pub const MAX_SPIKE_EVENTS: usize = 8;
+
+/// The recent spikes of one wheel.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct SpikeLog {
+    /// Times of the latest spikes, s (a ring; NaN: none).
+    times_s: [f64; MAX_SPIKE_EVENTS],
+    /// Spikes recorded so far (the ring's next slot is this modulo its length).
+    count: usize,
+}
+
+impl SpikeLog {
+    const EMPTY: SpikeLog = SpikeLog {
+        times_s: [f64::NAN; MAX_SPIKE_EVENTS],
+        count: 0,
+    };
+
+    /// Records a spike at `t_s`; true when it makes `events` spikes within `window_s`.
+    fn record(&mut self, t_s: f64, events: usize, window_s: f64) -> bool {
+        if let Some(slot) = self.times_s.get_mut(self.count % MAX_SPIKE_EVENTS) {
+            *slot = t_s;
+        }
+        self.count += 1;
+        let events = events.clamp(1, MAX_SPIKE_EVENTS);
+        if self.count < events {
+            return false;
+        }
+        // The spike `events - 1` before this one.
+        let first = (self.count - events) % MAX_SPIKE_EVENTS;
+        self.times_s
+            .get(first)
+            .is_some_and(|&t0| t_s - t0 <= window_s)
+    }
 }
 
 /// Number of values in [`SignalHealth::state`].
@@ -135,6 +211,8 @@ impl SignalHealth {
             held: PerWheel::splat(0),
             fault: false,
             offset: PerWheel::splat(f64::NAN),
+            spikes: PerWheel::splat(SpikeLog::EMPTY),
+            scatter: PerWheel::splat(f64::NAN),
         }
     }
 
@@ -187,6 +265,7 @@ impl SignalHealth {
         if !continuous {
             self.held = PerWheel::splat(0);
             self.offset = PerWheel::splat(f64::NAN);
+            self.scatter = PerWheel::splat(f64::NAN);
         }
         if t.is_finite() && (self.last_time_s.is_nan() || t >= self.last_time_s) {
             self.last_time_s = t;
@@ -200,20 +279,51 @@ impl SignalHealth {
         });
         let tick = TickConditions::of(sample, &self.params, if continuous { dt } else { f64::NAN });
         let changed = PerWheel::from_fn(|w| speeds[w].finite() != Some(self.previous[w]));
+        let drop = PerWheel::from_fn(|w| self.is_spike(w, &speeds, &tick));
         for w in Wheel::ALL {
-            flag[w] |= self.check_wheel(w, &speeds, &changed, &tick);
+            let spike = drop[w];
+            flag[w] |= spike
+                && self.smooth_road(w)
+                && self.spikes[w].record(
+                    t,
+                    self.params.spike_events as usize,
+                    self.params.spike_window_s,
+                );
+            flag[w] |= self.check_wheel(
+                w,
+                &speeds,
+                &changed,
+                &tick,
+                spike || drop[w.mirror_left_right()],
+            );
         }
         self.previous = speeds.map(|s| s.finite().unwrap_or(f64::NAN));
-        self.hand_on(sample, flag)
+        self.hand_on(sample, flag, drop)
     }
 
-    /// The checks of one wheel that need its history: stuck, spike, sustained offset.
+    /// Whether `w`'s speed this tick is a spike: far from the median of the four, and
+    /// reached faster than a wheel accelerates.
+    fn is_spike(&self, w: Wheel, speeds: &PerWheel<Signal<f64>>, tick: &TickConditions) -> bool {
+        let p = self.params;
+        let Some(v) = speeds[w].finite() else {
+            return false;
+        };
+        let deviation = (v / tick.median - 1.0).abs();
+        let jump = (v - self.previous[w]).abs();
+        tick.comparable
+            && !tick.dt_s.is_nan()
+            && deviation > p.spike_fraction
+            && jump > p.max_wheel_accel_radps2 * tick.dt_s
+    }
+
+    /// The checks of one wheel that need its history: stuck, sustained offset.
     fn check_wheel(
         &mut self,
         w: Wheel,
         speeds: &PerWheel<Signal<f64>>,
         changed: &PerWheel<bool>,
         tick: &TickConditions,
+        spike: bool,
     ) -> bool {
         let p = self.params;
         let Some(v) = speeds[w].finite() else {
@@ -237,37 +347,49 @@ impl SignalHealth {
             return flag;
         }
         let continuous = !tick.dt_s.is_nan();
-        let deviation = (v / tick.median - 1.0).abs();
-        let jump = (v - self.previous[w]).abs();
-        if deviation > p.spike_fraction && continuous && jump > p.max_wheel_accel_radps2 * tick.dt_s
-        {
-            flag = true;
-        }
         if let Some(other) = speeds[w.mirror_left_right()].finite()
             && continuous
+            && !spike
         {
             let ratio = v / other - 1.0;
             if self.offset[w].is_finite() {
                 let a = (tick.dt_s / 2.0).min(1.0);
+                // Until it is measured, the road counts as rough.
+                let scatter = self.scatter[w];
+                let scatter = if scatter.is_nan() {
+                    2.0 * p.rough_scatter
+                } else {
+                    scatter
+                };
+                self.scatter[w] = scatter + a * ((ratio - self.offset[w]).abs() - scatter);
                 self.offset[w] += a * (ratio - self.offset[w]);
             } else {
                 self.offset[w] = ratio;
             }
         }
-        flag | self.check_offset(w, tick.steady)
+        let judged = tick.steady && self.smooth_road(w);
+        flag | self.check_offset(w, judged)
+    }
+
+    /// Whether the road under `w`'s axle is smooth enough to judge offsets and spikes
+    /// (not while its scatter is unknown).
+    fn smooth_road(&self, w: Wheel) -> bool {
+        self.scatter[w] < self.params.rough_scatter
     }
 
     /// Whether `wheel`'s smoothed offset from its axle partner has held beyond the limit
-    /// through `offset_hold_s` of steady driving, or lasts on a wheel flagged for it.
-    fn check_offset(&mut self, w: Wheel, steady: bool) -> bool {
+    /// through `offset_hold_s` of steady driving on a smooth road (`judged`), or lasts on
+    /// a wheel flagged for it.
+    fn check_offset(&mut self, w: Wheel, judged: bool) -> bool {
         let p = self.params;
         let beyond = self.offset[w].abs() > p.max_offset_fraction;
         // A wheel flagged for its offset stays flagged while the offset lasts.
         let mut flag = beyond && self.flagged(w);
-        if !steady {
+        if !judged {
             // The offset must hold through steady driving without a break (on a winding
             // road the inner and outer wheels differ by more than 3 %, and the smoothed
-            // ratio carries a curve into the straight after it).
+            // ratio carries a curve into the straight after it), on a smooth road (on a
+            // very rough one a hopping, driven wheel's slip moves its average for seconds).
             self.offset_since_s[w] = f64::NAN;
             return flag;
         }
@@ -283,11 +405,13 @@ impl SignalHealth {
     }
 
     /// Marks the `flag`ged wheels, and hands on the sample with every flagged wheel's
-    /// speed invalid and its high-rate block removed (`None`: nothing to change).
+    /// speed invalid and its high-rate block removed, and so too every wheel whose tick is
+    /// to be `drop`ped (`None`: nothing to change).
     fn hand_on<'a>(
         &mut self,
         sample: &VehicleSample<'a>,
         flag: PerWheel<bool>,
+        drop: PerWheel<bool>,
     ) -> Option<VehicleSample<'a>> {
         let now = self.last_time_s;
         self.fault = sample
@@ -299,8 +423,9 @@ impl SignalHealth {
             if flag[w] {
                 self.bad_until_s[w] = now + self.params.recover_after_s;
             }
-            if self.flagged(w) {
-                self.fault = true;
+            let flagged = self.flagged(w);
+            self.fault |= flagged;
+            if flagged || drop[w] {
                 let o = out.get_or_insert(*sample);
                 o.wheel_speed_radps[w] = Signal::Invalid;
                 o.wheel_speed_high_rate[w] = None;
@@ -446,13 +571,93 @@ mod tests {
     }
 
     #[test]
-    fn spikes_and_non_finite_values_are_flagged_at_once() {
+    fn a_lone_spike_is_dropped_and_recurring_spikes_flag_the_wheel() {
+        let p = HealthParams::default();
+        let mut h = SignalHealth::new(p);
+        let spike = [70.0, 150.0, 70.0, 70.0];
+        let mut t = 0.0;
+        let mut step = |h: &mut SignalHealth, speeds: [f64; 4]| {
+            t += 0.01;
+            h.filter(&tick(t, speeds))
+        };
+        // Three seconds to measure the road's scatter.
+        for _ in 0..300 {
+            step(&mut h, [70.0; 4]);
+        }
+        // One spike: that tick is dropped, the wheel stays.
+        let out = step(&mut h, spike);
+        assert!(!out.wheel_speed_radps.fr.is_valid() && out.wheel_speed_radps.fl.is_valid());
+        assert!(!h.flagged(Wheel::FR) && !h.fault_active());
+        let out = step(&mut h, [70.0; 4]);
+        assert!(out.wheel_speed_radps.fr.is_valid());
+        // The second spike, 4 s later: still only dropped.
+        for _ in 0..400 {
+            step(&mut h, [70.0; 4]);
+        }
+        assert!(!step(&mut h, spike).wheel_speed_radps.fr.is_valid());
+        assert!(!h.flagged(Wheel::FR));
+        // The third within `spike_window_s` of the first flags the wheel for a minute.
+        for _ in 0..500 {
+            step(&mut h, [70.0; 4]);
+        }
+        step(&mut h, spike);
+        assert!(h.flagged(Wheel::FR) && h.fault_active());
+        for _ in 0..5000 {
+            assert!(!step(&mut h, [70.0; 4]).wheel_speed_radps.fr.is_valid());
+        }
+        for _ in 0..1100 {
+            step(&mut h, [70.0; 4]);
+        }
+        assert!(!h.flagged(Wheel::FR));
+        // Three spikes spread wider than the window flag nothing.
+        for _ in 0..3 {
+            step(&mut h, spike);
+            for _ in 0..600 {
+                assert!(step(&mut h, [70.0; 4]).wheel_speed_radps.fr.is_valid());
+            }
+        }
+        assert!(!h.flagged(Wheel::FR));
+    }
+
+    #[test]
+    fn on_a_very_rough_road_spikes_are_dropped_and_offsets_not_judged() {
+        let mut h = SignalHealth::new(HealthParams::default());
+        // Each wheel hops about its speed by up to 15 % (a class E road: the ratio to the
+        // axle partner scatters by about 10 % tick to tick); the front left runs 5 % fast
+        // for a minute and spikes by half every second.
+        let mut rng = 12345u64;
+        let mut hop = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            0.3 * ((rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+        };
+        for k in 0..6000 {
+            let mut v = [70.0 * 1.05, 70.0, 70.0, 70.0].map(|v| v * (1.0 + hop()));
+            if k % 100 == 50 {
+                v[0] = 30.0;
+            }
+            let out = h.filter(&tick(f64::from(k) * 0.01, v));
+            assert_eq!(out.wheel_speed_radps.fl.is_valid(), k % 100 != 50, "{k}");
+            assert!(!h.flagged(Wheel::FL), "{k}");
+        }
+        // The same on a smooth road: the offset is judged, the spikes counted.
+        let mut h = SignalHealth::new(HealthParams::default());
+        for k in 0..6000 {
+            let t = f64::from(k) * 0.01;
+            let fl = if k % 100 == 50 { 30.0 } else { 73.5 };
+            h.filter(&tick(t, [fl, 70.0, 70.0, 70.0]));
+        }
+        assert!(h.flagged(Wheel::FL));
+    }
+
+    #[test]
+    fn non_finite_values_are_flagged_at_once() {
         let mut h = SignalHealth::new(HealthParams::default());
         h.filter(&tick(0.0, [70.0; 4]));
-        let out = h.filter(&tick(0.01, [70.0, 150.0, 70.0, 70.0]));
-        assert!(!out.wheel_speed_radps.fr.is_valid() && out.wheel_speed_radps.fl.is_valid());
-        let out = h.filter(&tick(0.02, [70.0, 70.0, f64::INFINITY, 70.0]));
-        assert!(!out.wheel_speed_radps.rl.is_valid() && h.flagged(Wheel::FR));
+        let out = h.filter(&tick(0.01, [70.0, 70.0, f64::INFINITY, 70.0]));
+        assert!(!out.wheel_speed_radps.rl.is_valid() && h.flagged(Wheel::RL));
+        assert!(out.wheel_speed_radps.fr.is_valid());
         // A wheel spinning up 20 % over ten ticks (300 rad/s^2) is no spike.
         let mut h = SignalHealth::new(HealthParams::default());
         for k in 0..=10 {
