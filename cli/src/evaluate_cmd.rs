@@ -1,5 +1,6 @@
 //! `itpms evaluate`: the scenario matrix, fused and per detector.
 
+use std::collections::BTreeMap;
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
@@ -12,6 +13,7 @@ use itpms_sim::{Cycle, SimConfig, VehicleDescription};
 use itpms_supervisor::{FusionConfig, PerWheelHypothesis};
 use serde::Serialize;
 
+use crate::calibration::{Calibration, Samples};
 use crate::drive::drive;
 
 /// Which scenario matrix.
@@ -235,6 +237,8 @@ pub(crate) struct RunResult {
     pub(crate) verdicts: Vec<Verdict>,
     /// Driving hours counted for false alarms (fault-free runs, and before the onset).
     pub(crate) clean_hours: f64,
+    /// Per detector, its weighted deflation increments by truth.
+    pub(crate) samples: Vec<Samples>,
 }
 
 /// The wheels detector `i` alone decides for `h`: its own accumulated evidence past the
@@ -273,8 +277,20 @@ pub(crate) fn run_scenario(
     // Driving before the onset (all of it in a fault-free run).
     let mut clean_driving = 0.0;
     let mut any = vec![false; n + 1];
+    let mut samples = vec![Samples::default(); n];
+    let deflated = match s.wrong {
+        Wrong::Tyres(set, _) => set,
+        _ => WheelSet::EMPTY,
+    };
+    let mut last_driving = 0.0;
     let supervisor = drive(config, s.run.clone(), |tick, sup| {
         let t = tick.sample.time_s;
+        let driven_h = (tick.truth.driving_time_s - last_driving) / 3600.0;
+        last_driving = tick.truth.driving_time_s;
+        let after = t >= s.done_s && !deflated.is_empty();
+        if t < s.onset_s || after {
+            collect(&mut samples, sup, t < s.onset_s, deflated, driven_h);
+        }
         if t < s.onset_s {
             clean_driving = tick.truth.driving_time_s;
         }
@@ -324,7 +340,40 @@ pub(crate) fn run_scenario(
         fused_named: fused_decision(supervisor.diagnosis(), h),
         verdicts,
         clean_hours: clean_driving / 3600.0,
+        samples,
     })
+}
+
+/// Adds this tick's weighted deflation increments of every detector: on all four wheels
+/// before the onset (`clean`), else on the `deflated` wheels; `hours` of driving since the
+/// previous tick.
+fn collect(
+    samples: &mut [Samples],
+    sup: &itpms_supervisor::Supervisor,
+    clean: bool,
+    deflated: WheelSet,
+    hours: f64,
+) {
+    let wheels = if clean { WheelSet::ALL } else { deflated };
+    let d = sup.diagnosis();
+    for (i, (s, e)) in samples.iter_mut().zip(sup.evidence()).enumerate() {
+        let weight = d.contributions.get(i).map_or(0.0, |c| c.weight);
+        let (moments, wheel_hours) = if clean {
+            (&mut s.h0, &mut s.h0_wheel_hours)
+        } else {
+            (&mut s.h1, &mut s.h1_wheel_hours)
+        };
+        *wheel_hours += hours * wheels.len() as f64;
+        if !e.is_available() {
+            continue;
+        }
+        for w in wheels.iter() {
+            let l = weight * e.llr[w][Hypothesis::Deflation];
+            if l != 0.0 && l.is_finite() {
+                moments.push(l);
+            }
+        }
+    }
 }
 
 /// The figures of one deciding party.
@@ -345,6 +394,7 @@ pub struct Figures {
     /// Fault-free driving hours counted.
     pub fault_free_hours: f64,
     /// Fault runs scored.
+    #[serde(rename = "runs")]
     pub fault_runs: usize,
 }
 
@@ -376,6 +426,11 @@ pub struct EvaluationReport {
     pub groups: Vec<Figures>,
     /// The fused figures per scenario class (tyre pattern, spring, damper).
     pub fused_by_class: Vec<Figures>,
+    /// Per deciding party (`fused` and each detector's tag), its figures per scenario class.
+    pub by_class: BTreeMap<String, Vec<Figures>>,
+    /// Per detector, the calibration of its deflation evidence
+    /// ([`crate::calibration`]).
+    pub calibration: Vec<Calibration>,
     /// Every run.
     pub runs_detail: Vec<RunRecord>,
 }
@@ -437,6 +492,52 @@ fn print_figures(title: &str, rows: &[Figures]) {
             f.false_alarms_per_1000h,
             f.fault_free_hours
         );
+    }
+}
+
+/// Per detector, the calibration of its evidence over every run.
+pub(crate) fn calibrations(
+    names: &[String],
+    results: &[RunResult],
+    level: f64,
+) -> Vec<Calibration> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(i, name)| {
+            let mut all = Samples::default();
+            for s in results.iter().filter_map(|r| r.samples.get(i)) {
+                all.merge(s);
+            }
+            crate::calibration::calibrate(name, &all, level)
+        })
+        .collect()
+}
+
+/// Per scenario class, each party's isolation rate and median detection time side by side.
+fn print_members_by_class(parties: &[&str], by_class: &BTreeMap<String, Vec<Figures>>) {
+    println!("isolated / median detection s, per scenario class:");
+    print!("  {:<26}", "");
+    for p in parties {
+        print!(" {p:>18}");
+    }
+    println!();
+    let Some(classes) = by_class.get("fused") else {
+        return;
+    };
+    for (k, class) in classes.iter().enumerate() {
+        print!("  {:<26}", class.name);
+        for p in parties {
+            let cell = by_class.get(*p).and_then(|rows| rows.get(k)).map_or_else(
+                || "-".to_string(),
+                |f| {
+                    let median = f.median_detect_s.map_or("-".into(), |m| format!("{m:.0}"));
+                    format!("{:.0}% / {median}", f.isolation_rate * 100.0)
+                },
+            );
+            print!(" {cell:>18}");
+        }
+        println!();
     }
 }
 
@@ -522,14 +623,21 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
             classes.push(c);
         }
     }
-    let mut by_class = Vec::new();
+    let parties: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
+    let mut by_class: BTreeMap<String, Vec<Figures>> = BTreeMap::new();
     for c in &classes {
         let subset: Vec<&RunResult> = results
             .iter()
             .filter(|r| &r.wrong.class() == c || r.wrong == Wrong::Nothing)
             .collect();
-        by_class.push(figures(c, &subset, 0));
+        for (i, party) in parties.iter().enumerate() {
+            by_class
+                .entry((*party).to_string())
+                .or_default()
+                .push(figures(c, &subset, i));
+        }
     }
+    let fused_by_class = by_class.get("fused").cloned().unwrap_or_default();
     let suite = match args.suite {
         Suite::Quick => "quick",
         Suite::Full => "full",
@@ -542,7 +650,10 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         results.iter().filter(|r| r.wrong == Wrong::Nothing).count()
     );
     print_figures("over every fault scenario (tyres and suspension):", &groups);
-    print_figures("fused, per scenario class:", &by_class);
+    print_figures("fused, per scenario class:", &fused_by_class);
+    print_members_by_class(&parties, &by_class);
+    let calibration = calibrations(&names, &results, threshold);
+    crate::calibration::print(&calibration, threshold);
     let runs_detail = results
         .iter()
         .map(|r| {
@@ -561,7 +672,9 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         suite: suite.into(),
         runs: results.len(),
         groups,
-        fused_by_class: by_class,
+        fused_by_class,
+        by_class,
+        calibration,
         runs_detail,
     };
     if let Some(path) = &args.json {

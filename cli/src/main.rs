@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod calibration;
 mod can_cmd;
 mod drive;
 mod evaluate_cmd;

@@ -45,6 +45,47 @@ fn the_quick_suite_reports_fused_and_per_detector_figures() {
         }
         assert!(g["fault_free_hours"].as_f64().unwrap() > 10.0);
     }
+    // Every party's figures per class, the same classes for each.
+    let by_class = doc["by_class"].as_object().unwrap();
+    assert_eq!(by_class.len(), names.len());
+    let classes = |party: &str| -> Vec<String> {
+        by_class[party]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|c| {
+                for key in [
+                    "runs",
+                    "detection_rate",
+                    "isolation_rate",
+                    "median_detect_s",
+                    "p95_detect_s",
+                ] {
+                    assert!(c.get(key).is_some(), "{key} missing in {c}");
+                }
+                c["name"].as_str().unwrap().to_string()
+            })
+            .collect()
+    };
+    let fused = classes("fused");
+    assert!(
+        fused.contains(&"tyres -20 % single".to_string()),
+        "{fused:?}"
+    );
+    for party in &names {
+        assert_eq!(classes(party), fused, "{party}");
+    }
+    // The calibration of each detector's deflation evidence: on wheels without a fault
+    // it drifts against a deflation.
+    let calibration = doc["calibration"].as_array().unwrap();
+    assert_eq!(calibration.len(), names.len() - 1);
+    for c in calibration {
+        assert!(
+            c["h0_increments_per_wheel_hour"].as_f64().unwrap() > 0.0,
+            "{c}"
+        );
+        assert!(c["h0_llr_per_wheel_hour"].as_f64().unwrap() <= 0.0, "{c}");
+    }
     // The quick suite's tyre runs are the 15 patterns at -20 %, the R141 deflation: the fused
     // diagnosis names every one of them within the hour.
     let tyres: Vec<&serde_json::Value> = doc["runs_detail"]

@@ -303,17 +303,17 @@ impl SignalHealth {
 
     /// Whether `w`'s speed this tick is a spike: far from the median of the four, and
     /// reached faster than a wheel accelerates.
+    #[inline]
     fn is_spike(&self, w: Wheel, speeds: &PerWheel<Signal<f64>>, tick: &TickConditions) -> bool {
         let p = self.params;
         let Some(v) = speeds[w].finite() else {
             return false;
         };
-        let deviation = (v / tick.median - 1.0).abs();
+        // The jump first: it is cheap and rarely large.
         let jump = (v - self.previous[w]).abs();
         tick.comparable
-            && !tick.dt_s.is_nan()
-            && deviation > p.spike_fraction
             && jump > p.max_wheel_accel_radps2 * tick.dt_s
+            && (v / tick.median - 1.0).abs() > p.spike_fraction
     }
 
     /// The checks of one wheel that need its history: stuck, sustained offset.
