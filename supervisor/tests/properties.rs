@@ -86,6 +86,77 @@ impl Detector for Scripted {
     }
 }
 
+/// What an [`Unscripted`] detector says, whatever the wheels do.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Says {
+    /// Nothing (available, no evidence).
+    Nothing,
+    /// Noise from its own generator, uniform in [-0.5, 0.5) per wheel.
+    Noise,
+    /// Evidence against a deflation on every wheel, in [-1, 0).
+    Against,
+}
+
+/// A detector whose evidence carries no information about the wheels.
+#[derive(Clone, Debug)]
+struct Unscripted {
+    says: Says,
+    state: u64,
+    zone: OperatingZone,
+}
+
+impl Unscripted {
+    fn new(says: Says, seed: u64) -> Self {
+        Unscripted {
+            says,
+            state: seed | 1,
+            zone: OperatingZone::new(),
+        }
+    }
+
+    fn uniform(&mut self) -> f64 {
+        self.state ^= self.state << 13;
+        self.state ^= self.state >> 7;
+        self.state ^= self.state << 17;
+        (self.state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+    }
+}
+
+impl Detector for Unscripted {
+    fn name(&self) -> &str {
+        "unscripted"
+    }
+    fn version(&self) -> u32 {
+        1
+    }
+    fn zone(&self) -> &OperatingZone {
+        &self.zone
+    }
+    fn update(&mut self, _sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
+        let mut e = Evidence::available(1.0);
+        for w in Wheel::ALL {
+            let x = match self.says {
+                Says::Nothing => continue,
+                Says::Noise => self.uniform(),
+                Says::Against => self.uniform() - 0.5,
+            };
+            e.add(w, Hypothesis::Deflation, x);
+        }
+        e
+    }
+    fn reset(&mut self) {}
+    fn snapshot(&self, out: &mut Vec<u8>) {
+        StateWriter::new(out).u64(self.state);
+    }
+    fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
+        let mut r = StateReader::new("unscripted", state);
+        let s = r.u64()?;
+        r.finish()?;
+        self.state = s;
+        Ok(())
+    }
+}
+
 fn rules() -> Vec<FusionConfig> {
     vec![
         FusionConfig::WeightedSum(WeightedSumParams::default()),
@@ -274,6 +345,51 @@ proptest! {
                     prop_assert!(y >= x, "{x} > {y}");
                 }
             }
+        }
+    }
+
+    #[test]
+    fn a_detector_without_information_never_delays_the_lamp(ticks in ticks(), seed in any::<u64>()) {
+        for rule in rules() {
+            // Zero evidence, or noise that does not depend on the wheels at all (not for
+            // the Bayesian rule, whose one posterior noise against a fault can hold back).
+            let bayesian = matches!(rule, FusionConfig::Bayesian(_));
+            for says in [Says::Nothing, Says::Noise].into_iter().filter(|&s| !(s == Says::Noise && bayesian)) {
+                let mut with = detectors();
+                with.push(Box::new(Unscripted::new(says, seed)));
+                let mut a = Supervisor::new(params(rule), detectors()).unwrap();
+                let mut b = Supervisor::new(params(rule), with).unwrap();
+                let (ra, rb) = (run(&mut a, &ticks), run(&mut b, &ticks));
+                let first = |r: &[Output]| r.iter().position(|o| o.0);
+                if let Some(at) = first(&ra) {
+                    prop_assert!(first(&rb).is_some_and(|bt| bt <= at), "{rule:?} {says:?}");
+                }
+                if says == Says::Nothing {
+                    prop_assert_eq!(
+                        ra.iter().map(|o| (o.0, o.1)).collect::<Vec<_>>(),
+                        rb.iter().map(|o| (o.0, o.1)).collect::<Vec<_>>()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_detector_against_the_fault_does_not_delay_the_others(ticks in ticks(), seed in any::<u64>()) {
+        // The weighted sum (default) and the vote: a detector's evidence against a fault
+        // cancels only its own. (The Bayesian rule sums every increment into one
+        // posterior: there a detector that cannot see a fault holds back one that can.)
+        for rule in [
+            FusionConfig::WeightedSum(WeightedSumParams::default()),
+            FusionConfig::MajorityVote(MajorityVoteParams::default()),
+        ] {
+            let mut with = detectors();
+            with.push(Box::new(Unscripted::new(Says::Against, seed)));
+            let mut a = Supervisor::new(params(rule), detectors()).unwrap();
+            let mut b = Supervisor::new(params(rule), with).unwrap();
+            let (ra, rb) = (run(&mut a, &ticks), run(&mut b, &ticks));
+            let lamp = |r: &[Output]| r.iter().map(|o| o.0).collect::<Vec<_>>();
+            prop_assert_eq!(lamp(&ra), lamp(&rb), "{:?}", rule);
         }
     }
 
