@@ -22,6 +22,11 @@ pub struct GoertzelBank {
     blocks: u32,
     block_len: u32,
     n: u32,
+    /// Windowed samples waiting for the next, so that the bins' recursion runs over four
+    /// samples per pass (a quarter of the state loads and stores; the same arithmetic).
+    pending: [f64; 3],
+    /// How many of `pending` are waiting.
+    pending_len: usize,
     window_step: (f64, f64),
     window_rot: (f64, f64),
     f0_hz: f64,
@@ -46,6 +51,8 @@ impl GoertzelBank {
             blocks: 0,
             block_len: block_len.max(1),
             n: 0,
+            pending: [0.0; 3],
+            pending_len: 0,
             window_step: (libm::cos(step), libm::sin(step)),
             window_rot: (1.0, 0.0),
             f0_hz,
@@ -99,14 +106,26 @@ impl GoertzelBank {
         let (dc, ds) = self.window_step;
         self.window_rot = (c * dc - s * ds, c * ds + s * dc);
         let xw = x * w;
-        // s[n] = x[n] + c s[n-1] - s[n-2], written over s[n-2]: one store per bin.
-        let [a, b] = &mut self.state;
-        let (s1, s2) = if self.latest == 0 { (a, b) } else { (b, a) };
-        for ((s2, s1), &k) in s2.iter_mut().zip(s1.iter()).zip(&self.coeff) {
-            *s2 = xw + k * *s1 - *s2;
-        }
-        self.latest ^= 1;
         self.n += 1;
+        if self.n < self.block_len && self.pending_len < self.pending.len() {
+            if let Some(slot) = self.pending.get_mut(self.pending_len) {
+                *slot = xw;
+            }
+            self.pending_len += 1;
+            return;
+        }
+        let waiting = self.pending_len;
+        self.pending_len = 0;
+        let [p0, p1, p2] = self.pending;
+        match waiting {
+            3 => self.steps4([p0, p1, p2, xw]),
+            2 => {
+                self.steps2(p0, p1);
+                self.step1(xw);
+            }
+            1 => self.steps2(p0, xw),
+            _ => self.step1(xw),
+        }
         if self.n >= self.block_len {
             let [a, b] = &self.state;
             let (s1, s2) = if self.latest == 0 { (a, b) } else { (b, a) };
@@ -121,6 +140,46 @@ impl GoertzelBank {
             }
             self.abandon_block();
             self.blocks += 1;
+        }
+    }
+
+    /// The newer and older filter states of every bin, and the coefficients.
+    fn states(&mut self) -> (&mut [f64], &mut [f64], &[f64]) {
+        let [a, b] = &mut self.state;
+        let (s1, s2) = if self.latest == 0 { (a, b) } else { (b, a) };
+        (s1, s2, &self.coeff)
+    }
+
+    /// One step of `s[n] = x[n] + c s[n-1] - s[n-2]`, written over `s[n-2]`.
+    fn step1(&mut self, x: f64) {
+        let (s1, s2, coeff) = self.states();
+        for ((s2, s1), &k) in s2.iter_mut().zip(s1.iter()).zip(coeff) {
+            *s2 = x + k * *s1 - *s2;
+        }
+        self.latest ^= 1;
+    }
+
+    /// Two steps of the same recursion in one pass (the newer slot stays the newer).
+    fn steps2(&mut self, x0: f64, x1: f64) {
+        let (s1, s2, coeff) = self.states();
+        for ((s2, s1), &k) in s2.iter_mut().zip(s1.iter_mut()).zip(coeff) {
+            let a = x0 + k * *s1 - *s2;
+            let b = x1 + k * a - *s1;
+            *s2 = a;
+            *s1 = b;
+        }
+    }
+
+    /// Four steps of the same recursion in one pass.
+    fn steps4(&mut self, x: [f64; 4]) {
+        let (s1, s2, coeff) = self.states();
+        for ((s2, s1), &k) in s2.iter_mut().zip(s1.iter_mut()).zip(coeff) {
+            let a = x[0] + k * *s1 - *s2;
+            let b = x[1] + k * a - *s1;
+            let c = x[2] + k * b - a;
+            let d = x[3] + k * c - b;
+            *s2 = c;
+            *s1 = d;
         }
     }
 
@@ -191,6 +250,7 @@ impl GoertzelBank {
             *s = 0.0;
         }
         self.n = 0;
+        self.pending_len = 0;
         self.window_rot = (1.0, 0.0);
     }
 
@@ -264,6 +324,74 @@ impl GoertzelBank {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The textbook recursion, one sample per pass, for comparison.
+    fn plain_power(f0: f64, df: f64, bins: usize, fs: f64, n: usize, xs: &[f64]) -> Vec<f64> {
+        let coeff: Vec<f64> = (0..bins)
+            .map(|k| 2.0 * libm::cos(2.0 * PI * (f0 + k as f64 * df) / fs))
+            .collect();
+        let mut power = vec![0.0; bins];
+        let step = 2.0 * PI / n as f64;
+        let (dc, ds) = (libm::cos(step), libm::sin(step));
+        for block in xs.chunks_exact(n) {
+            let mut s1 = vec![0.0; bins];
+            let mut s2 = vec![0.0; bins];
+            let mut rot = (1.0, 0.0);
+            for &x in block {
+                let w = 0.5 - 0.5 * rot.0;
+                let (c, s) = rot;
+                rot = (c * dc - s * ds, c * ds + s * dc);
+                let xw = x * w;
+                for k in 0..bins {
+                    let new = xw + coeff[k] * s1[k] - s2[k];
+                    s2[k] = s1[k];
+                    s1[k] = new;
+                }
+            }
+            for k in 0..bins {
+                power[k] += s1[k] * s1[k] + s2[k] * s2[k] - coeff[k] * s1[k] * s2[k];
+            }
+        }
+        power
+    }
+
+    #[test]
+    fn four_samples_per_pass_give_the_plain_recursion_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let xs: Vec<f64> = (0..3 * 259)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+            })
+            .collect();
+        // Block lengths leaving 0 to 3 samples over groups of four.
+        for n in [256usize, 257, 258, 259] {
+            let mut bank = GoertzelBank::new(20.0, 0.5, 81, 250.0, n as u32);
+            for &x in &xs[..3 * n] {
+                bank.push(x);
+            }
+            let (power, counts) = bank.window();
+            assert!(counts.iter().all(|&c| c == 3));
+            let plain = plain_power(20.0, 0.5, 81, 250.0, n, &xs[..3 * n]);
+            for (a, b) in power.iter().zip(&plain) {
+                assert_eq!(a.to_bits(), b.to_bits(), "{n}: {a} vs {b}");
+            }
+        }
+        // A block abandoned with samples waiting leaves nothing behind.
+        let mut a = GoertzelBank::new(20.0, 0.5, 81, 250.0, 256);
+        let mut b = a.clone();
+        for &x in &xs[..3] {
+            a.push(x);
+        }
+        a.abandon_block();
+        for &x in &xs[..256] {
+            a.push(x);
+            b.push(x);
+        }
+        assert_eq!(a.window(), b.window());
+    }
 
     #[test]
     fn finds_a_sine_between_bins() {
