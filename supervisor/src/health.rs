@@ -33,10 +33,6 @@
 //! engine's misfire monitor is held off on rough roads. A failing sensor is flagged once
 //! the road is smoother.
 //!
-//! - a stuck value: the same bits for as long as the other wheels changed theirs on
-//!   `stuck_ticks` ticks while driving (a rolling wheel's speed never holds that still);
-//! - a wheel speed the bus flags invalid (or whose message timed out).
-//!
 //! A flagged wheel's speed and high-rate block are handed on as invalid until
 //! `recover_after_s` after the last flag: its detectors say so, and after
 //! `malfunction_after_s` the supervisor lights the malfunction indication. The checks go on
