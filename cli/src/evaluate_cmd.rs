@@ -15,6 +15,7 @@ use serde::Serialize;
 
 use crate::calibration::{Calibration, Samples};
 use crate::drive::drive;
+use crate::magnitude::{LossEstimate, MagnitudeFigures};
 
 /// Which scenario matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -47,6 +48,10 @@ pub struct EvaluateArgs {
     /// Seeds per fault scenario (full suite).
     #[arg(long, value_name = "N", default_value_t = 2)]
     pub seeds: u64,
+    /// The runs' seeds count up from this one (another value gives other drives of the same
+    /// matrix: tune on one set, report on another).
+    #[arg(long, value_name = "N", default_value_t = 50_000)]
+    pub first_seed: u64,
     /// Fault-free hours of the soak suite.
     #[arg(long, value_name = "H", default_value_t = 1000.0)]
     pub hours: f64,
@@ -117,6 +122,7 @@ const LIMIT_S: f64 = 3600.0;
 fn scenarios(
     suite: Suite,
     seeds: u64,
+    first_seed: u64,
     vehicle: &VehicleDescription,
 ) -> Result<Vec<Scenario>, String> {
     let (percents, seeds): (&[f64], u64) = match suite {
@@ -135,7 +141,7 @@ fn scenarios(
         road_class: None,
     };
     let mut out = Vec::new();
-    let mut seed = 50_000;
+    let mut seed = first_seed;
     for &pct in percents {
         for wheels in WheelSet::all_non_empty() {
             for _ in 0..seeds {
@@ -239,6 +245,9 @@ pub(crate) struct RunResult {
     pub(crate) clean_hours: f64,
     /// Per detector, its weighted deflation increments by truth.
     pub(crate) samples: Vec<Samples>,
+    /// The estimated loss at the end of a tyre-fault run: the fused finding's, then each
+    /// detector's own (its latest magnitudes averaged over the deflated tyres).
+    pub(crate) estimates: Vec<Option<LossEstimate>>,
 }
 
 /// The wheels detector `i` alone decides for `h`: its own accumulated evidence past the
@@ -321,6 +330,11 @@ pub(crate) fn run_scenario(
         }
     })?;
     let truth = s.wrong.wheels();
+    let estimates = if deflated.is_empty() {
+        Vec::new()
+    } else {
+        loss_estimates(&supervisor, deflated)
+    };
     for (i, (v, f)) in verdicts.iter_mut().zip(&first).enumerate() {
         let named = if i == 0 {
             fused_decision(supervisor.diagnosis(), h)
@@ -341,7 +355,41 @@ pub(crate) fn run_scenario(
         verdicts,
         clean_hours: clean_driving / 3600.0,
         samples,
+        estimates,
     })
+}
+
+/// The fused finding's estimated loss (if it names a tyre fault), then each detector's own
+/// latest estimate averaged over the `deflated` tyres.
+fn loss_estimates(
+    sup: &itpms_supervisor::Supervisor,
+    deflated: WheelSet,
+) -> Vec<Option<LossEstimate>> {
+    let fused = sup
+        .diagnosis()
+        .finding
+        .filter(|f| f.kind.is_tyre_fault())
+        .and_then(|f| LossEstimate::from_change(f.magnitude, f.magnitude_low, f.magnitude_high));
+    let mut out = vec![fused];
+    for i in 0..sup.detectors().len() {
+        let own: Vec<f64> = sup
+            .detector_magnitudes(i)
+            .map(|m| {
+                deflated
+                    .iter()
+                    .filter_map(|w| m[w][Hypothesis::Deflation])
+                    .map(|x| x.relative_change)
+                    .collect()
+            })
+            .unwrap_or_default();
+        let mean = own.iter().sum::<f64>() / own.len().max(1) as f64;
+        out.push(if own.is_empty() {
+            None
+        } else {
+            LossEstimate::from_change(mean, f64::NAN, f64::NAN)
+        });
+    }
+    out
 }
 
 /// Adds this tick's weighted deflation increments of every detector: on all four wheels
@@ -385,6 +433,12 @@ pub struct Figures {
     pub detection_rate: f64,
     /// Share of fault runs detected and isolated (exactly the faulty wheels named).
     pub isolation_rate: f64,
+    /// Share of fault runs detected within 10 min of driving and isolated.
+    pub isolated_10min: f64,
+    /// The same within 20 min.
+    pub isolated_20min: f64,
+    /// The same within 30 min.
+    pub isolated_30min: f64,
     /// Median detection time, s of driving (null when nothing was detected).
     pub median_detect_s: Option<f64>,
     /// 95th percentile of the detection time, s of driving.
@@ -413,6 +467,10 @@ pub struct RunRecord {
     pub detect_s: Option<f64>,
     /// A decision before the fault.
     pub false_alarm: bool,
+    /// The fused finding's estimated loss at the end, % (tyre faults).
+    pub loss_pct: Option<f64>,
+    /// Its stated 90 % interval, %.
+    pub loss_interval_pct: Option<(f64, f64)>,
 }
 
 /// The JSON document of `itpms evaluate --json`.
@@ -431,6 +489,9 @@ pub struct EvaluationReport {
     /// Per detector, the calibration of its deflation evidence
     /// ([`crate::calibration`]).
     pub calibration: Vec<Calibration>,
+    /// Per party and deflation level, the estimated loss against the truth
+    /// ([`crate::magnitude`]).
+    pub magnitude: Vec<MagnitudeFigures>,
     /// Every run.
     pub runs_detail: Vec<RunRecord>,
 }
@@ -457,10 +518,20 @@ fn figures(name: &str, results: &[&RunResult], index: usize) -> Figures {
         .filter(|r| r.verdicts.get(index).is_some_and(|v| v.false_alarm))
         .count();
     let hours: f64 = results.iter().map(|r| r.clean_hours).sum();
+    let within = |limit_s: f64| {
+        faults
+            .iter()
+            .filter(|v| v.isolated && v.detect_s.is_some_and(|d| d <= limit_s))
+            .count() as f64
+            / n
+    };
     Figures {
         name: name.into(),
         detection_rate: times.len() as f64 / n,
         isolation_rate: faults.iter().filter(|v| v.isolated).count() as f64 / n,
+        isolated_10min: within(600.0),
+        isolated_20min: within(1200.0),
+        isolated_30min: within(1800.0),
         median_detect_s: percentile(&times, 0.5),
         p95_detect_s: percentile(&times, 0.95),
         false_alarms_per_1000h: if hours > 0.0 {
@@ -476,17 +547,30 @@ fn figures(name: &str, results: &[&RunResult], index: usize) -> Figures {
 fn print_figures(title: &str, rows: &[Figures]) {
     println!("{title}");
     println!(
-        "  {:<26} {:>6} {:>9} {:>9} {:>9} {:>9} {:>13} {:>8}",
-        "", "runs", "detected", "isolated", "median_s", "p95_s", "FA_per_1000h", "clean_h"
+        "  {:<26} {:>6} {:>9} {:>9} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13} {:>8}",
+        "",
+        "runs",
+        "detected",
+        "isolated",
+        "10min",
+        "20min",
+        "30min",
+        "median_s",
+        "p95_s",
+        "FA_per_1000h",
+        "clean_h"
     );
     let opt = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.0}"));
     for f in rows {
         println!(
-            "  {:<26} {:>6} {:>8.1}% {:>8.1}% {:>9} {:>9} {:>13.2} {:>8.1}",
+            "  {:<26} {:>6} {:>8.1}% {:>8.1}% {:>6.0}% {:>6.0}% {:>6.0}% {:>9} {:>9} {:>13.2} {:>8.1}",
             f.name,
             f.fault_runs,
             f.detection_rate * 100.0,
             f.isolation_rate * 100.0,
+            f.isolated_10min * 100.0,
+            f.isolated_20min * 100.0,
+            f.isolated_30min * 100.0,
             opt(f.median_detect_s),
             opt(f.p95_detect_s),
             f.false_alarms_per_1000h,
@@ -598,7 +682,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         return crate::soak::run(&config, &vehicle, args.hours, args.json.as_deref());
     }
     let threshold = decision_threshold(&config);
-    let scenarios = scenarios(args.suite, args.seeds, &vehicle)?;
+    let scenarios = scenarios(args.suite, args.seeds, args.first_seed, &vehicle)?;
     let bar = ProgressBar::new(scenarios.len() as u64);
     bar.set_style(
         ProgressStyle::with_template("{elapsed_precise} [{bar:40}] {pos}/{len} runs, eta {eta}")
@@ -654,10 +738,13 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
     print_members_by_class(&parties, &by_class);
     let calibration = calibrations(&names, &results, threshold);
     crate::calibration::print(&calibration, threshold);
+    let magnitude = crate::magnitude::figures(&parties, &results);
+    crate::magnitude::print(&magnitude);
     let runs_detail = results
         .iter()
         .map(|r| {
             let v = r.verdicts.first().copied().unwrap_or_default();
+            let fused = r.estimates.first().copied().flatten();
             RunRecord {
                 class: r.wrong.class(),
                 seed: r.seed,
@@ -665,6 +752,8 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
                 named: r.fused_named.to_string(),
                 detect_s: v.detect_s,
                 false_alarm: v.false_alarm,
+                loss_pct: fused.map(|e| e.loss_pct),
+                loss_interval_pct: fused.map(|e| (e.low_pct, e.high_pct)),
             }
         })
         .collect();
@@ -675,6 +764,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         fused_by_class,
         by_class,
         calibration,
+        magnitude,
         runs_detail,
     };
     if let Some(path) = &args.json {

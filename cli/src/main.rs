@@ -13,6 +13,7 @@ mod evaluate_cmd;
 mod fleet_cmd;
 mod fleet_eval;
 mod identify_cmd;
+mod magnitude;
 mod model_cmd;
 mod regulation_cmd;
 mod report;

@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use itpms_core::FaultKind;
+use itpms_core::{DECISION_LEVEL, FaultKind, Hypothesis};
 use itpms_detectors::Config;
 use itpms_sim::fleet::Half;
 use itpms_sim::harness::{par_map, soak_hours};
@@ -31,6 +31,10 @@ pub struct SoakRun {
     pub suspension_findings: u32,
     /// Driving time with the malfunction indication lit, s.
     pub malfunction_s: f64,
+    /// Per detector, its largest deflation evidence on any wheel while a load change was
+    /// possible (the load rule held), as a share of the decision level: what
+    /// [`itpms_core::Detector::load_excursion`] declares, measured.
+    pub load_excursions: Vec<f64>,
 }
 
 /// The JSON document of the soak.
@@ -48,6 +52,8 @@ pub struct SoakReport {
     pub false_suspension_findings: usize,
     /// Driving hours with the malfunction indication lit.
     pub malfunction_hours: f64,
+    /// The detectors, in the order of each run's `load_excursions`.
+    pub detectors: Vec<String>,
     /// Every run.
     pub runs_detail: Vec<SoakRun>,
 }
@@ -69,8 +75,18 @@ fn soak_run(job: &SoakJob<'_>) -> Result<SoakRun, String> {
     let (vehicle, seed) = (run.vehicle.name.clone(), run.seed);
     let (mut tell_tale_at_s, mut suspension, mut malfunction_s) = (None, 0, 0.0);
     let (mut last_driving, mut was_suspension) = (0.0, false);
+    let mut load_excursions = vec![0.0f64; config.detector.len()];
     let supervisor = drive(config, run, |tick, sup| {
         let driving = tick.truth.driving_time_s;
+        if sup.load_change_possible() {
+            for (i, x) in load_excursions.iter_mut().enumerate() {
+                if let Some(a) = sup.detector_evidence(i) {
+                    for (_, h) in a.iter() {
+                        *x = x.max(h[Hypothesis::Deflation] / DECISION_LEVEL);
+                    }
+                }
+            }
+        }
         let d = sup.diagnosis();
         if d.tell_tale && tell_tale_at_s.is_none() {
             tell_tale_at_s = Some(driving);
@@ -97,6 +113,7 @@ fn soak_run(job: &SoakJob<'_>) -> Result<SoakRun, String> {
         tell_tale_at_s,
         suspension_findings: suspension,
         malfunction_s,
+        load_excursions,
     })
 }
 
@@ -146,6 +163,14 @@ pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String>
     });
     bar.finish_and_clear();
     let detail: Vec<SoakRun> = results.into_iter().collect::<Result<_, _>>()?;
+    let detectors = match jobs.first() {
+        Some(job) => job
+            .config
+            .build(&itpms_detectors::Registry::builtin())
+            .map_err(|e| e.to_string())?
+            .detector_names(),
+        None => Vec::new(),
+    };
     let driving_hours: f64 = detail.iter().map(|r| r.driving_h).sum();
     let alarms = detail.iter().filter(|r| r.tell_tale_at_s.is_some()).count();
     let suspension = detail.iter().filter(|r| r.suspension_findings > 0).count();
@@ -167,6 +192,7 @@ pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String>
     print_by("cycle", &detail, 0);
     print_by("events", &detail, 1);
     print_halves(&detail);
+    print_load_excursions(&detectors, &detail);
     for r in detail.iter().filter(|r| {
         r.tell_tale_at_s.is_some() || r.suspension_findings > 0 || r.malfunction_s > 0.0
     }) {
@@ -188,6 +214,7 @@ pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String>
         false_deflation_alarms_per_1000h: alarms as f64 / driving_hours.max(1e-9) * 1000.0,
         false_suspension_findings: suspension,
         malfunction_hours,
+        detectors,
         runs_detail: detail,
     };
     if let Some(path) = json {
@@ -198,6 +225,30 @@ pub fn run_jobs(jobs: &[SoakJob<'_>], json: Option<&Path>) -> Result<(), String>
         return Err(format!("{alarms} false deflation alarms in the soak"));
     }
     Ok(())
+}
+
+/// Per detector, its largest deflation evidence while a load change was possible, over
+/// every run and per half on the fleet (share of the decision level).
+fn print_load_excursions(detectors: &[String], detail: &[SoakRun]) {
+    let groups: [(&str, Option<Half>); 3] = [
+        ("all", None),
+        ("tuning", Some(Half::Tuning)),
+        ("test", Some(Half::Test)),
+    ];
+    let on_fleet = detail.iter().any(|r| r.half.is_some());
+    println!("  largest deflation evidence while a load change was possible (share of the level):");
+    for (i, name) in detectors.iter().enumerate() {
+        print!("    {name:<22}");
+        for (label, half) in groups.iter().filter(|(_, h)| on_fleet || h.is_none()) {
+            let largest = detail
+                .iter()
+                .filter(|r| half.is_none() || r.half == *half)
+                .filter_map(|r| r.load_excursions.get(i))
+                .fold(0.0f64, |a, &b| a.max(b));
+            print!(" {label} {largest:.2}");
+        }
+        println!();
+    }
 }
 
 /// On the fleet: driving, false alarms and malfunction time per half, side by side.

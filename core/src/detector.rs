@@ -169,6 +169,18 @@ pub trait Detector: Send {
     /// Where the detector can be trusted.
     fn zone(&self) -> &OperatingZone;
 
+    /// How far this detector's deflation evidence was measured to go on tyres without a
+    /// fault while added load could explain a deflation, as a share of
+    /// [`DECISION_LEVEL`](crate::DECISION_LEVEL): its reliability in that context, which
+    /// the supervisor's load rule uses (a detector with one decides a tyre alone there once
+    /// its evidence is a margin above it). `None`, the default, when it was not measured or
+    /// when added mass moves the evidence without bound (as it moves the rolling radii):
+    /// then, while a load change is possible, it decides a tyre only together with a second
+    /// detector.
+    fn load_excursion(&self) -> Option<f64> {
+        None
+    }
+
     /// Processes one tick and reports evidence. Must not panic or allocate.
     fn update(&mut self, sample: &VehicleSample<'_>, context: &VehicleContext) -> Evidence;
 

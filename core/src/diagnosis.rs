@@ -61,6 +61,10 @@ pub struct Finding {
     /// Estimated relative change of the physical quantity (-0.2 = 20 % pressure loss), NaN
     /// when no detector gave a magnitude.
     pub magnitude: f64,
+    /// The lower end of the magnitude's 90 % interval (NaN when no magnitude).
+    pub magnitude_low: f64,
+    /// The upper end of the magnitude's 90 % interval (NaN when no magnitude).
+    pub magnitude_high: f64,
     /// Confidence in [0, 1].
     pub confidence: f64,
     /// Time the finding was first decided, s.

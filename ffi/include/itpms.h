@@ -211,6 +211,14 @@ typedef struct ItpmsDiagnosis {
    */
   double magnitude;
   /**
+   * The lower end of its 90 % interval (NaN when unknown).
+   */
+  double magnitude_low;
+  /**
+   * The upper end of its 90 % interval (NaN when unknown).
+   */
+  double magnitude_high;
+  /**
    * Confidence in [0, 1].
    */
   double confidence;

@@ -160,6 +160,10 @@ pub struct ItpmsDiagnosis {
     pub wheels: u8,
     /// Estimated relative change (NaN when unknown).
     pub magnitude: f64,
+    /// The lower end of its 90 % interval (NaN when unknown).
+    pub magnitude_low: f64,
+    /// The upper end of its 90 % interval (NaN when unknown).
+    pub magnitude_high: f64,
     /// Confidence in [0, 1].
     pub confidence: f64,
     /// When the finding was first decided, s.
@@ -389,6 +393,8 @@ pub fn diagnosis_of(d: &Diagnosis) -> ItpmsDiagnosis {
         tell_tale: u8::from(d.tell_tale),
         malfunction: u8::from(d.malfunction),
         magnitude: f64::NAN,
+        magnitude_low: f64::NAN,
+        magnitude_high: f64::NAN,
         confidence: 0.0,
         since_s: f64::NAN,
         ..ItpmsDiagnosis::default()
@@ -405,6 +411,8 @@ pub fn diagnosis_of(d: &Diagnosis) -> ItpmsDiagnosis {
         };
         out.wheels = f.wheels.bits();
         out.magnitude = f.magnitude;
+        out.magnitude_low = f.magnitude_low;
+        out.magnitude_high = f.magnitude_high;
         out.confidence = f.confidence;
         out.since_s = f.since_s;
     }

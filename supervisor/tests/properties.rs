@@ -22,6 +22,7 @@ struct Scripted {
     hypothesis: Hypothesis,
     zone: OperatingZone,
     ticks: u64,
+    load_excursion: Option<f64>,
 }
 
 impl Scripted {
@@ -36,7 +37,13 @@ impl Scripted {
             hypothesis,
             zone,
             ticks: 0,
+            load_excursion: None,
         }
+    }
+
+    fn with_load_excursion(mut self, x: f64) -> Self {
+        self.load_excursion = Some(x);
+        self
     }
 }
 
@@ -49,6 +56,9 @@ impl Detector for Scripted {
     }
     fn zone(&self) -> &OperatingZone {
         &self.zone
+    }
+    fn load_excursion(&self) -> Option<f64> {
+        self.load_excursion
     }
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         self.ticks += 1;
@@ -394,6 +404,38 @@ proptest! {
     }
 
     #[test]
+    fn a_copy_of_a_detector_adds_its_own_evidence_once_more_and_no_more(ticks in ticks()) {
+        // The weighted sum treats its detectors as independent witnesses: the same method
+        // under a second name (the configuration refuses a repeated type, the supervisor a
+        // repeated name) adds its own CUSUM once more, capped at `cap` times the level, and
+        // never more than that.
+        let params_ws = WeightedSumParams::default();
+        let rule = FusionConfig::WeightedSum(params_ws);
+        let mut with = detectors();
+        with.push(Box::new(Scripted::new("a-copy", 1.0, Hypothesis::Deflation, (5.0, 40.0))));
+        let mut one = Supervisor::new(params(rule), detectors()).unwrap();
+        let mut two = Supervisor::new(params(rule), with).unwrap();
+        let mut t = 0.0;
+        let cap = params_ws.cap * params_ws.threshold;
+        for (dt, speeds) in &ticks {
+            t += dt;
+            one.update(&sample(t, *speeds));
+            two.update(&sample(t, *speeds));
+            let own = one.detector_evidence(0).unwrap();
+            for w in Wheel::ALL {
+                let h = Hypothesis::Deflation;
+                let (x, y) = (one.fusion().belief()[w][h], two.fusion().belief()[w][h]);
+                let added = (y - x) * params_ws.threshold;
+                prop_assert!(added >= -1e-9, "a copy lowered the belief: {x} -> {y}");
+                prop_assert!(added <= own[w][h].min(cap) + 1e-9, "the copy added {added}, the original has {}", own[w][h]);
+            }
+            if one.diagnosis().tell_tale {
+                prop_assert!(two.diagnosis().tell_tale);
+            }
+        }
+    }
+
+    #[test]
     fn the_lamp_never_goes_off_without_a_reset(ticks in ticks(), cycles in prop::collection::vec(any::<bool>(), 300)) {
         let mut s = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
         let mut t = 0.0;
@@ -548,6 +590,53 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
         feed(&mut s, [0.0; 4], true, 100);
         feed(&mut s, [60.0, 60.0, 60.0, 80.0], false, 600);
         assert_eq!(s.diagnosis().tell_tale, two, "two detectors: {two}");
+    }
+}
+
+/// After a door event, a detector that declares how far its evidence goes without a fault
+/// while a load change is possible decides a tyre alone, on the tick its own evidence
+/// reaches the margin (3) times that share of the level, and not before; one that declares
+/// a share beyond what it reaches, or none, does not.
+#[test]
+fn after_a_door_event_a_detector_with_a_declared_load_excursion_decides_alone_past_its_margin() {
+    for excursion in [Some(0.5), Some(100.0), None] {
+        let mut scripted = Scripted::new("spectrum", 1.0, Hypothesis::Deflation, (5.0, 100.0));
+        if let Some(x) = excursion {
+            scripted = scripted.with_load_excursion(x);
+        }
+        let mut s =
+            Supervisor::new(params(FusionConfig::default()), vec![Box::new(scripted)]).unwrap();
+        let mut t = 0.0;
+        let mut lit_at = None;
+        let mut level_at = None;
+        for (speeds, door, n) in [
+            ([60.0; 4], false, 100),
+            ([0.0; 4], true, 100),
+            ([60.0, 60.0, 60.0, 80.0], false, 600),
+        ] {
+            for _ in 0..n {
+                t += 0.1;
+                s.update(&VehicleSample {
+                    door_open: Signal::Valid(door),
+                    ..sample(t, speeds.map(Signal::Valid))
+                });
+                let own = s.detector_evidence(0).unwrap()[Wheel::RR][Hypothesis::Deflation];
+                if own >= 1.5 * itpms_core::DECISION_LEVEL && level_at.is_none() {
+                    level_at = Some(t);
+                }
+                if s.diagnosis().tell_tale && lit_at.is_none() {
+                    lit_at = Some(t);
+                }
+            }
+        }
+        assert!(s.load_change_possible());
+        match excursion {
+            Some(x) if x < 1.0 => {
+                assert!(level_at.is_some());
+                assert_eq!(lit_at, level_at, "declared {x}");
+            }
+            _ => assert_eq!(lit_at, None, "declared {excursion:?}"),
+        }
     }
 }
 

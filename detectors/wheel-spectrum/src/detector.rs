@@ -13,6 +13,12 @@ use serde::{Deserialize, Serialize};
 
 use itpms_core::dsp::{Biquad, Decimator, GoertzelBank};
 
+/// The largest deflation evidence the wheel spectrum gave on a tyre without a fault while a
+/// load change was possible, as a share of the decision level, over the fleet soak's tuning
+/// half (`itpms evaluate --fleet --suite soak` prints it per half; docs/validation.md):
+/// added mass moves the torsional resonance only a little, unlike the rolling radii.
+pub const LOAD_EXCURSION: f64 = 0.54;
+
 /// Speed bands with a reference of their own, upper edges in m/s. One band: references per
 /// band learn more slowly, and a band first met after a deflation would learn the deflated
 /// tyre as its reference.
@@ -431,6 +437,10 @@ impl Detector for WheelSpectrum {
 
     fn zone(&self) -> &OperatingZone {
         &self.zone
+    }
+
+    fn load_excursion(&self) -> Option<f64> {
+        Some(LOAD_EXCURSION)
     }
 
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {

@@ -33,9 +33,11 @@
 extern crate alloc;
 
 mod beta;
+mod pressure;
 mod radius;
 
 pub use beta::{BetaComparator, BetaParams, DIAGONALS, beta, signed_beta};
 pub use itpms_core::inputs::{Welford, WheelInputs};
 pub use itpms_core::{DrivenAxle, VehicleGeometry};
+pub use pressure::PressureCurve;
 pub use radius::{RadiusDeviation, RadiusParams};

@@ -33,7 +33,10 @@
 //! (the GPS average lags a deflation by its smoothing time). Evidence per wheel is a Gaussian mean-shift log-likelihood ratio of the block
 //! radius decrease (`shift` against the edge of a tolerated band that covers load and
 //! warm-up); a -20 % tyre shrinks its rolling radius by about 0.5 %, 100 kg more on a corner
-//! by about as much, a passenger by 0.1-0.25 %.
+//! by about as much, a passenger by 0.1-0.25 %. The magnitude is the pressure change the
+//! smoothed radius change means through the tyre model ([`PressureCurve`]), with the spread
+//! of the smoothed estimate (and without GPS half the designed decrease for the common part
+//! it cannot see).
 
 use alloc::vec::Vec;
 
@@ -51,7 +54,9 @@ use serde::{Deserialize, Serialize};
 use itpms_core::inputs::{
     BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long,
 };
-use itpms_core::{RoadLoad, VehicleDescription, VehicleGeometry};
+use itpms_core::{Axle, RoadLoad, VehicleDescription, VehicleGeometry};
+
+use crate::pressure::PressureCurve;
 
 /// Terms of the side-contrast model: `[1, a_y, a_t a_y]`.
 const SIDE_TERMS: usize = 3;
@@ -183,8 +188,9 @@ pub struct RadiusCar {
     pub shift: PerWheel<f64>,
     /// Per wheel, the radius decrease still taken as nominal (fraction).
     pub tolerance: PerWheel<f64>,
-    /// Per wheel, the relative radius change per relative pressure change.
-    pub radius_per_pressure: PerWheel<f64>,
+    /// Per wheel, the tyre model's radius change against pressure (what a radius change
+    /// means as a pressure change).
+    pub pressure_curve: PerWheel<PressureCurve>,
 }
 
 impl RadiusCar {
@@ -204,12 +210,22 @@ impl RadiusCar {
                 });
             }
         }
+        let curve = |axle| {
+            PressureCurve::of(vehicle, axle).ok_or(Error::InvalidModel {
+                model: "radius-deviation",
+                reason: "the tyre model gives no radius that rises with pressure",
+            })
+        };
+        let (front, rear) = (curve(Axle::Front)?, curve(Axle::Rear)?);
         Ok(RadiusCar {
             geometry: vehicle.geometry().check()?,
             road_load: vehicle.road_load(),
             dry_slip_slope_per_mps2: params.dry_slip_margin * vehicle.dry_slip_per_mps2(),
             tolerance: shift.map(|s| params.tolerance_share * s),
-            radius_per_pressure: shift.map(|s| s / params.design_loss),
+            pressure_curve: PerWheel::from_fn(|w| match w.axle() {
+                Axle::Front => front,
+                Axle::Rear => rear,
+            }),
             shift,
         })
     }
@@ -386,7 +402,7 @@ impl RadiusDeviation {
     /// Estimated relative pressure change of each wheel (-0.2 = 20 % less).
     pub fn pressure_change(&self) -> PerWheel<f64> {
         self.radius_change()
-            .map_with_wheel(|w, r| r / self.car.radius_per_pressure[w])
+            .map_with_wheel(|w, r| self.car.pressure_curve[w].pressure_change(r).0)
     }
 
     /// What is added to a relative residual to make it a radius change: the relative radii
@@ -684,6 +700,16 @@ impl Detector for RadiusDeviation {
             let scatter = self.scatter[w].add(block_mean[w], model, gain);
             let sigma = libm::sqrt(model.max(within).max(scatter)).max(p.sigma_floor);
             let decrease = -(block_mean[w] + offset);
+            // The smoothed radius averages blocks with weight `k` (its variance `k / (2 - k)`
+            // of a block's); without GPS the common part of the four radii is not seen at
+            // all (the least-changed tyre is taken as unchanged), which the estimate states
+            // as a spread of half the designed decrease.
+            let common = if self.absolute() {
+                0.0
+            } else {
+                0.5 * car.shift[w]
+            };
+            let estimate_sd = libm::sqrt(sigma * sigma * k / (2.0 - k) + common * common);
             // Decrease `shift` against the edge of the tolerated band.
             let (tolerance, shift) = (car.tolerance[w], car.shift[w]);
             let llr = gaussian_shift_llr(decrease - tolerance, shift - tolerance, sigma);
@@ -693,12 +719,13 @@ impl Detector for RadiusDeviation {
                 Hypothesis::Deflation,
                 llr * DECISION_LEVEL / p.cusum_threshold,
             );
+            let (change, slope) = car.pressure_curve[w].pressure_change(self.smoothed[w] + offset);
             e.set_magnitude(
                 w,
                 Hypothesis::Deflation,
                 Magnitude {
-                    relative_change: (self.smoothed[w] + offset) / car.radius_per_pressure[w],
-                    sd: sigma / car.radius_per_pressure[w],
+                    relative_change: change,
+                    sd: estimate_sd * slope,
                 },
             );
         }

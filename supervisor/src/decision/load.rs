@@ -11,7 +11,14 @@
 //! radius that shrank with the load stays shrunk while the load is carried. Each of the two
 //! detectors must reach [`agreement`](crate::DecisionParams::agreement) of the decision
 //! level while a load change is possible, and the whole level once load evidence has been
-//! decided.
+//! decided. A detector that declares how far its evidence goes on tyres without a fault
+//! while a load change is possible ([`Detector::load_excursion`](itpms_core::Detector)),
+//! measured offline on the fleet's tuning half and shipped with the detector, decides a
+//! tyre alone there once its evidence reaches
+//! [`load_excursion_margin`](crate::DecisionParams::load_excursion_margin) times that (and
+//! at least the whole level): its calibrated reliability in that context. A detector
+//! without one (the radius methods: added mass moves the radii without bound) always needs
+//! a second.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -41,6 +48,10 @@ pub struct LoadRule {
     /// Per detector: the wheels whose deflation evidence began to build while a load change
     /// could explain it.
     suspect: Vec<WheelSet>,
+    /// Per detector, its declared load excursion (share of the decision level).
+    excursions: Vec<Option<f64>>,
+    /// Whether a load change was possible on the latest tick.
+    possible: bool,
 }
 
 impl LoadRule {
@@ -51,7 +62,23 @@ impl LoadRule {
             event_active: false,
             confounded: false,
             suspect: vec![WheelSet::EMPTY; detectors],
+            excursions: vec![None; detectors],
+            possible: false,
         }
+    }
+
+    /// Sets each detector's declared load excursion
+    /// ([`Detector::load_excursion`](itpms_core::Detector), in detector order; a finite,
+    /// non-negative value counts, anything else is taken as none).
+    pub fn set_load_excursions(&mut self, excursions: impl IntoIterator<Item = Option<f64>>) {
+        for (slot, x) in self.excursions.iter_mut().zip(excursions) {
+            *slot = x.filter(|x| x.is_finite() && *x >= 0.0);
+        }
+    }
+
+    /// Whether a load change could explain a deflation on the latest tick.
+    pub fn possible(&self) -> bool {
+        self.possible
     }
 
     /// Forgets every load change (after a reset).
@@ -86,6 +113,7 @@ impl LoadRule {
             self.confounded = true;
         }
         let possible = self.confounded || time_s - self.event_s < p.load_confirm_s;
+        self.possible = possible;
         // Deflation evidence that began to build in that period stays suspect until it has
         // gone again, however long that takes.
         let mut suspect = WheelSet::EMPTY;
@@ -105,6 +133,12 @@ impl LoadRule {
         } else {
             p.agreement * DECISION_LEVEL
         };
+        let alone = |a: &PerWheelHypothesis, x: &Option<f64>, w: Wheel| {
+            x.is_some_and(|x| {
+                a[w][Hypothesis::Deflation]
+                    >= (p.load_excursion_margin * x).max(1.0) * DECISION_LEVEL
+            })
+        };
         deflated
             .iter()
             .filter(|&w| {
@@ -114,6 +148,10 @@ impl LoadRule {
                         .filter(|a| a[w][Hypothesis::Deflation] >= level)
                         .count()
                         >= 2
+                    || accumulated
+                        .iter()
+                        .zip(&self.excursions)
+                        .any(|(a, x)| alone(a, x, w))
             })
             .fold(WheelSet::EMPTY, WheelSet::with)
     }

@@ -19,7 +19,7 @@
 mod findings;
 pub mod load;
 
-pub use findings::Belief;
+pub use findings::{Belief, Estimate};
 pub use load::LoadRule;
 pub(crate) use load::LoadState;
 
@@ -79,6 +79,16 @@ pub struct DecisionParams {
     /// Driving time after which a jump that has not been undone is taken as the timeline
     /// from then on (a gap), s.
     pub clock_jump_forget_s: f64,
+    /// The relative standard deviation of a finding's magnitude beyond its detectors' own
+    /// spread: how far the pressure sensitivities of the vehicle description may be from
+    /// the tyres' (see [`Belief::magnitude`]).
+    pub magnitude_relative_sd: f64,
+    /// While a load change is possible, a detector that declares its load excursion
+    /// ([`Detector::load_excursion`](itpms_core::Detector)) decides a tyre alone once its
+    /// evidence reaches this many times it (and at least the whole decision level): the
+    /// margin between what it was measured to do without a fault on the fleet's tuning
+    /// half and what it must do to count alone.
+    pub load_excursion_margin: f64,
 }
 
 impl Default for DecisionParams {
@@ -93,6 +103,8 @@ impl Default for DecisionParams {
             signal_lost_after_s: 300.0,
             clock_jump_limit_s: 30.0,
             clock_jump_forget_s: 3600.0,
+            magnitude_relative_sd: 0.1,
+            load_excursion_margin: 3.0,
         }
     }
 }
@@ -124,6 +136,18 @@ impl DecisionParams {
         Error::check_positive("decision.signal_lost_after_s", self.signal_lost_after_s)?;
         Error::check_positive("decision.clock_jump_limit_s", self.clock_jump_limit_s)?;
         Error::check_positive("decision.clock_jump_forget_s", self.clock_jump_forget_s)?;
+        Error::check_range(
+            "decision.load_excursion_margin",
+            self.load_excursion_margin,
+            1.0,
+            1e6,
+        )?;
+        Error::check_range(
+            "decision.magnitude_relative_sd",
+            self.magnitude_relative_sd,
+            0.0,
+            10.0,
+        )?;
         Ok(())
     }
 }
@@ -169,6 +193,11 @@ impl Decisions {
     /// The load rule.
     pub fn load(&self) -> &LoadRule {
         &self.load
+    }
+
+    /// The load rule, to set the detectors' declared load excursions.
+    pub fn load_mut(&mut self) -> &mut LoadRule {
+        &mut self.load
     }
 
     /// The tyres were re-inflated and reset: nothing is decided any more.
@@ -280,7 +309,14 @@ impl Decisions {
         t: f64,
     ) -> Option<Finding> {
         if let Some(f) = self.latched {
-            return Some(f);
+            // The tyres it names stay; the estimate of their loss follows the detectors.
+            let m = belief.magnitude(Hypothesis::Deflation, f.wheels);
+            return Some(Finding {
+                magnitude: m.value,
+                magnitude_low: m.low,
+                magnitude_high: m.high,
+                ..f
+            });
         }
         let spring = belief.wheels_at(Hypothesis::Spring);
         let damper = belief.wheels_at(Hypothesis::Damper);
@@ -298,6 +334,8 @@ impl Decisions {
                 kind: FaultKind::Malfunction,
                 wheels: WheelSet::EMPTY,
                 magnitude: f64::NAN,
+                magnitude_low: f64::NAN,
+                magnitude_high: f64::NAN,
                 confidence: 1.0,
                 since_s: t,
             })

@@ -17,7 +17,7 @@ use crate::decision::{Belief, DecisionParams, Decisions};
 use crate::fusion::{FusionConfig, FusionRule, PerWheelHypothesis};
 use crate::health::{HealthParams, SignalHealth};
 use crate::malfunction::{BusClock, InputFaults, MalfunctionMonitor, SignalPresence};
-use crate::weighting::Weighting;
+use crate::weighting::{Magnitudes, Weighting};
 
 /// Everything the supervisor is configured with besides its detectors.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -89,6 +89,10 @@ impl Supervisor {
         }
         let n = detectors.len();
         fusion.prepare(n);
+        let mut decisions = Decisions::new(params.decision, n);
+        decisions
+            .load_mut()
+            .set_load_excursions(detectors.iter().map(|d| d.load_excursion()));
         let mut diagnosis = Diagnosis::empty(n);
         diagnosis.contributions = (0..n)
             .map(|i| Contribution {
@@ -110,7 +114,7 @@ impl Supervisor {
             weighting: Weighting::new(n),
             fusion,
             malfunction: MalfunctionMonitor::new(params.decision),
-            decisions: Decisions::new(params.decision, n),
+            decisions,
             diagnosis,
         })
     }
@@ -143,6 +147,7 @@ impl Supervisor {
         let belief = Belief {
             fusion: self.fusion.as_ref(),
             magnitudes: weighting.magnitudes(),
+            relative_sd: self.params.decision.magnitude_relative_sd,
         };
         let accumulated = weighting.accumulated();
         let before = self.diagnosis.finding;
@@ -198,6 +203,18 @@ impl Supervisor {
     /// hypothesis since the last reset (what it alone would conclude; `None` past the end).
     pub fn detector_evidence(&self, index: usize) -> Option<&PerWheelHypothesis> {
         self.weighting.accumulated().get(index)
+    }
+
+    /// Whether a load change could explain a deflation on the latest tick (the load rule
+    /// holds: see [`crate::decision::load`]).
+    pub fn load_change_possible(&self) -> bool {
+        self.decisions.load().possible()
+    }
+
+    /// Detector `index`'s latest magnitude estimate per wheel and hypothesis (`None` past
+    /// the end).
+    pub fn detector_magnitudes(&self, index: usize) -> Option<&Magnitudes> {
+        self.weighting.magnitudes().get(index)
     }
 
     /// The latest evidence of each detector, in order.

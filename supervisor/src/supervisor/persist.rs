@@ -385,6 +385,9 @@ fn read_finding(r: &mut SnapshotReader<'_>) -> Result<Option<Finding>, Error> {
         kind,
         wheels: WheelSet::from_bits(bits),
         magnitude: r.f64()?,
+        // Not stored: the next tick states it again from the detectors' magnitudes.
+        magnitude_low: f64::NAN,
+        magnitude_high: f64::NAN,
         confidence: r.f64()?,
         since_s: r.f64()?,
     }))
