@@ -99,6 +99,19 @@ impl Moments {
     }
 }
 
+/// The road-class groups of [`Samples::h0_by_road`].
+pub(crate) const ROAD_GROUPS: [&str; 3] = ["A-B", "C", "D-F"];
+
+/// The group of a road class (`None`: not yet estimated, counted as average).
+pub(crate) fn road_group(class: Option<itpms_core::RoadClass>) -> usize {
+    use itpms_core::RoadClass;
+    match class {
+        Some(RoadClass::A | RoadClass::B) => 0,
+        Some(RoadClass::C) | None => 1,
+        Some(_) => 2,
+    }
+}
+
 /// A detector's weighted deflation increments, split by truth.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Samples {
@@ -106,6 +119,9 @@ pub(crate) struct Samples {
     pub(crate) h0: Moments,
     /// Wheel-hours of driving those came from.
     pub(crate) h0_wheel_hours: f64,
+    /// The same split by the road class the supervisor's context estimated
+    /// ([`ROAD_GROUPS`]).
+    pub(crate) h0_by_road: [Moments; 3],
     /// The deflated wheels' increments after the deflation was complete.
     pub(crate) h1: Moments,
     /// Wheel-hours of driving those came from.
@@ -116,6 +132,9 @@ impl Samples {
     /// Adds another run's samples.
     pub(crate) fn merge(&mut self, other: &Samples) {
         self.h0.merge(&other.h0);
+        for (a, b) in self.h0_by_road.iter_mut().zip(&other.h0_by_road) {
+            a.merge(b);
+        }
         self.h1.merge(&other.h1);
         self.h0_wheel_hours += other.h0_wheel_hours;
         self.h1_wheel_hours += other.h1_wheel_hours;
@@ -140,6 +159,9 @@ pub struct Calibration {
     pub h1_mean_exp_neg: Option<f64>,
     /// The adjustment coefficient `c` (1: calibrated; below 1: over-confident).
     pub adjustment: Option<f64>,
+    /// `c` per road-class group (A-B, C, D-F, as the supervisor's context estimated the
+    /// class): whether the scale holds on every road.
+    pub adjustment_by_road: Vec<Option<f64>>,
     /// False crossings of the decision level per 1000 h that the scale promises at most
     /// (`n e^-h` per wheel, four wheels).
     pub promised_crossings_per_1000h: f64,
@@ -162,6 +184,7 @@ pub(crate) fn calibrate(name: &str, s: &Samples, level: f64) -> Calibration {
         h0_mean_exp: s.h0.mean_exp(s.h0.sum_exp_pos),
         h1_mean_exp_neg: s.h1.mean_exp(s.h1.sum_exp_neg),
         adjustment,
+        adjustment_by_road: s.h0_by_road.iter().map(Moments::adjustment).collect(),
         promised_crossings_per_1000h: crossings(1.0),
         implied_crossings_per_1000h: adjustment.map(crossings),
     }
@@ -198,6 +221,107 @@ pub(crate) fn print(rows: &[Calibration], level: f64) {
             opt(c.adjustment, 2),
             c.promised_crossings_per_1000h,
             opt(c.implied_crossings_per_1000h, 3),
+        );
+    }
+    print!("  c by road class (the context's estimate):");
+    for c in rows {
+        let cells: Vec<String> = ROAD_GROUPS
+            .iter()
+            .zip(&c.adjustment_by_road)
+            .map(|(g, a)| format!("{g} {}", opt(*a, 2)))
+            .collect();
+        print!("  {}: {}", c.name, cells.join(", "));
+    }
+    println!();
+}
+
+/// One party's deflation decisions at the end of the runs against the truth, counted per
+/// wheel over the tyre-fault and fault-free runs (decided vs true).
+#[derive(Clone, Debug, Default, Serialize, PartialEq)]
+pub struct Reliability {
+    /// `fused` or a detector's tag.
+    pub party: String,
+    /// Deflated wheels it decided.
+    pub decided_deflated: usize,
+    /// Wheels without a fault it decided.
+    pub decided_healthy: usize,
+    /// Deflated wheels it did not decide.
+    pub missed_deflated: usize,
+    /// Wheels without a fault it did not decide.
+    pub quiet_healthy: usize,
+    /// Share of its decided wheels that were deflated.
+    pub precision: Option<f64>,
+    /// Share of the deflated wheels it decided.
+    pub recall: Option<f64>,
+}
+
+/// Every party's [`Reliability`] (`parties[0]` fused, then the detectors in order).
+pub(crate) fn reliability(
+    parties: &[&str],
+    results: &[crate::evaluate_cmd::RunResult],
+) -> Vec<Reliability> {
+    use crate::evaluate_cmd::Wrong;
+    use itpms_core::Wheel;
+    parties
+        .iter()
+        .enumerate()
+        .map(|(i, party)| {
+            let mut r = Reliability {
+                party: (*party).to_string(),
+                ..Reliability::default()
+            };
+            for run in results {
+                let truth = match run.wrong {
+                    Wrong::Tyres(set, _) => set,
+                    Wrong::Nothing => itpms_core::WheelSet::EMPTY,
+                    _ => continue,
+                };
+                let Some(named) = run.named.get(i) else {
+                    continue;
+                };
+                for w in Wheel::ALL {
+                    match (named.contains(w), truth.contains(w)) {
+                        (true, true) => r.decided_deflated += 1,
+                        (true, false) => r.decided_healthy += 1,
+                        (false, true) => r.missed_deflated += 1,
+                        (false, false) => r.quiet_healthy += 1,
+                    }
+                }
+            }
+            let share = |a: usize, b: usize| (a + b > 0).then(|| a as f64 / (a + b) as f64);
+            r.precision = share(r.decided_deflated, r.decided_healthy);
+            r.recall = share(r.decided_deflated, r.missed_deflated);
+            r
+        })
+        .collect()
+}
+
+/// Prints the reliability table.
+pub(crate) fn print_reliability(rows: &[Reliability]) {
+    println!(
+        "reliability: deflation decided vs true, per wheel at the end of the tyre-fault and fault-free runs:"
+    );
+    println!(
+        "  {:<20} {:>16} {:>16} {:>16} {:>16} {:>10} {:>8}",
+        "",
+        "decided+deflated",
+        "decided+healthy",
+        "missed+deflated",
+        "quiet+healthy",
+        "precision",
+        "recall"
+    );
+    let pct = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{:.1}%", v * 100.0));
+    for r in rows {
+        println!(
+            "  {:<20} {:>16} {:>16} {:>16} {:>16} {:>10} {:>8}",
+            r.party,
+            r.decided_deflated,
+            r.decided_healthy,
+            r.missed_deflated,
+            r.quiet_healthy,
+            pct(r.precision),
+            pct(r.recall)
         );
     }
 }
@@ -250,6 +374,54 @@ mod tests {
         assert_eq!(of(&[0.5, -0.1]), None);
         assert_eq!(of(&[-0.5, -0.1]), None);
         assert_eq!(of(&[f64::NAN]), None);
+    }
+
+    #[test]
+    fn reliability_counts_every_wheel_decided_against_the_truth() {
+        use crate::evaluate_cmd::{RunResult, Wrong};
+        use itpms_core::{Wheel, WheelSet};
+        let run = |wrong, named: [WheelSet; 2]| RunResult {
+            wrong,
+            seed: 1,
+            fused_named: named[0],
+            named: named.to_vec(),
+            verdicts: Vec::new(),
+            clean_hours: 1.0,
+            samples: Vec::new(),
+            estimates: Vec::new(),
+        };
+        let fl = WheelSet::single(Wheel::FL);
+        let both = fl.with(Wheel::FR);
+        let results = [
+            // A single tyre: fused right, the detector names a second wheel.
+            run(Wrong::Tyres(fl, 20), [fl, both]),
+            // Fault-free: the detector decides one wheel.
+            run(Wrong::Nothing, [WheelSet::EMPTY, fl]),
+            // A spring fault is not a deflation run: left out.
+            run(Wrong::Spring(Wheel::FL), [fl, fl]),
+        ];
+        let r = reliability(&["fused", "d"], &results);
+        assert_eq!(
+            (
+                r[0].decided_deflated,
+                r[0].decided_healthy,
+                r[0].missed_deflated,
+                r[0].quiet_healthy
+            ),
+            (1, 0, 0, 7)
+        );
+        assert_eq!(r[0].precision, Some(1.0));
+        assert_eq!(
+            (
+                r[1].decided_deflated,
+                r[1].decided_healthy,
+                r[1].missed_deflated,
+                r[1].quiet_healthy
+            ),
+            (1, 2, 0, 5)
+        );
+        assert!((r[1].precision.unwrap() - 1.0 / 3.0).abs() < 1e-12);
+        assert_eq!(r[1].recall, Some(1.0));
     }
 
     #[test]

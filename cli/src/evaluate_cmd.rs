@@ -45,8 +45,8 @@ pub struct EvaluateArgs {
     /// Detector and supervisor configuration (TOML or JSON); the default set when absent.
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
-    /// Seeds per fault scenario (full suite).
-    #[arg(long, value_name = "N", default_value_t = 2)]
+    /// Seeds per fault scenario (full suite): 4 runs of every tyre pattern at every level.
+    #[arg(long, value_name = "N", default_value_t = 4)]
     pub seeds: u64,
     /// The runs' seeds count up from this one (another value gives other drives of the same
     /// matrix: tune on one set, report on another).
@@ -239,6 +239,8 @@ pub(crate) struct RunResult {
     pub(crate) seed: u64,
     /// What the fused diagnosis named at the end.
     pub(crate) fused_named: WheelSet,
+    /// The wheels each party (fused first, then each detector alone) decided at the end.
+    pub(crate) named: Vec<WheelSet>,
     /// Fused first, then each detector.
     pub(crate) verdicts: Vec<Verdict>,
     /// Driving hours counted for false alarms (fault-free runs, and before the onset).
@@ -335,12 +337,16 @@ pub(crate) fn run_scenario(
     } else {
         loss_estimates(&supervisor, deflated)
     };
-    for (i, (v, f)) in verdicts.iter_mut().zip(&first).enumerate() {
-        let named = if i == 0 {
-            fused_decision(supervisor.diagnosis(), h)
-        } else {
-            decided(supervisor.detector_evidence(i - 1), h, threshold)
-        };
+    let named: Vec<WheelSet> = (0..=n)
+        .map(|i| {
+            if i == 0 {
+                fused_decision(supervisor.diagnosis(), h)
+            } else {
+                decided(supervisor.detector_evidence(i - 1), h, threshold)
+            }
+        })
+        .collect();
+    for ((v, f), &named) in verdicts.iter_mut().zip(&first).zip(&named) {
         if s.wrong != Wrong::Nothing && !v.false_alarm {
             v.detect_s = f
                 .map(|at| (at - done_driving).max(0.0))
@@ -352,6 +358,7 @@ pub(crate) fn run_scenario(
         wrong: s.wrong,
         seed: s.run.seed,
         fused_named: fused_decision(supervisor.diagnosis(), h),
+        named,
         verdicts,
         clean_hours: clean_driving / 3600.0,
         samples,
@@ -404,21 +411,28 @@ fn collect(
 ) {
     let wheels = if clean { WheelSet::ALL } else { deflated };
     let d = sup.diagnosis();
+    let road = crate::calibration::road_group(sup.context().road_class);
     for (i, (s, e)) in samples.iter_mut().zip(sup.evidence()).enumerate() {
         let weight = d.contributions.get(i).map_or(0.0, |c| c.weight);
-        let (moments, wheel_hours) = if clean {
-            (&mut s.h0, &mut s.h0_wheel_hours)
+        if clean {
+            s.h0_wheel_hours += hours * wheels.len() as f64;
         } else {
-            (&mut s.h1, &mut s.h1_wheel_hours)
-        };
-        *wheel_hours += hours * wheels.len() as f64;
+            s.h1_wheel_hours += hours * wheels.len() as f64;
+        }
         if !e.is_available() {
             continue;
         }
         for w in wheels.iter() {
             let l = weight * e.llr[w][Hypothesis::Deflation];
             if l != 0.0 && l.is_finite() {
-                moments.push(l);
+                if clean {
+                    s.h0.push(l);
+                    if let Some(m) = s.h0_by_road.get_mut(road) {
+                        m.push(l);
+                    }
+                } else {
+                    s.h1.push(l);
+                }
             }
         }
     }
@@ -489,6 +503,11 @@ pub struct EvaluationReport {
     /// Per detector, the calibration of its deflation evidence
     /// ([`crate::calibration`]).
     pub calibration: Vec<Calibration>,
+    /// The fused figures per tyre pattern and level ([`crate::patterns`]).
+    pub patterns: Vec<crate::patterns::PatternFigures>,
+    /// Per party, its deflation decisions at the end of the runs against the truth, per
+    /// wheel ([`crate::calibration::Reliability`]).
+    pub reliability: Vec<crate::calibration::Reliability>,
     /// Per party and deflation level, the estimated loss against the truth
     /// ([`crate::magnitude`]).
     pub magnitude: Vec<MagnitudeFigures>,
@@ -738,6 +757,10 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
     print_members_by_class(&parties, &by_class);
     let calibration = calibrations(&names, &results, threshold);
     crate::calibration::print(&calibration, threshold);
+    let patterns = crate::patterns::figures(&results);
+    crate::patterns::print(&patterns);
+    let reliability = crate::calibration::reliability(&parties, &results);
+    crate::calibration::print_reliability(&reliability);
     let magnitude = crate::magnitude::figures(&parties, &results);
     crate::magnitude::print(&magnitude);
     let runs_detail = results
@@ -764,6 +787,8 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         fused_by_class,
         by_class,
         calibration,
+        patterns,
+        reliability,
         magnitude,
         runs_detail,
     };

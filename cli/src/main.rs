@@ -15,6 +15,7 @@ mod fleet_eval;
 mod identify_cmd;
 mod magnitude;
 mod model_cmd;
+mod patterns;
 mod regulation_cmd;
 mod report;
 mod simulate_cmd;

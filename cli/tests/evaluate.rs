@@ -85,7 +85,42 @@ fn the_quick_suite_reports_fused_and_per_detector_figures() {
             "{c}"
         );
         assert!(c["h0_llr_per_wheel_hour"].as_f64().unwrap() <= 0.0, "{c}");
+        // Its scale promises no more than it keeps: the adjustment coefficient is at least
+        // 1 (a log-likelihood ratio's), so the false crossings its increments imply are at
+        // most the ones the decision level promises.
+        if let Some(adjustment) = c["adjustment"].as_f64() {
+            assert!(adjustment >= 1.0, "over-confident evidence: {c}");
+            assert!(
+                c["implied_crossings_per_1000h"].as_f64().unwrap()
+                    <= c["promised_crossings_per_1000h"].as_f64().unwrap(),
+                "{c}"
+            );
+        }
+        assert_eq!(c["adjustment_by_road"].as_array().unwrap().len(), 3, "{c}");
     }
+    // Decided vs true per wheel: the fused diagnosis decides no wheel without a fault.
+    let reliability = doc["reliability"].as_array().unwrap();
+    assert_eq!(reliability.len(), names.len());
+    assert_eq!(reliability[0]["party"], "fused");
+    assert_eq!(reliability[0]["decided_healthy"], 0, "{}", reliability[0]);
+    assert!(reliability[0]["decided_deflated"].as_u64().unwrap() > 0);
+    // The estimated loss at -20 %: within 4 points on average, and the stated 90 %
+    // interval holds the truth in at least 90 % of the runs.
+    let fused_loss = doc["magnitude"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["party"] == "fused" && m["level_pct"] == 20)
+        .unwrap();
+    assert_eq!(fused_loss["estimated"], 15, "{fused_loss}");
+    assert!(
+        fused_loss["mae_pts"].as_f64().unwrap() <= 4.0,
+        "{fused_loss}"
+    );
+    assert!(
+        fused_loss["coverage"].as_f64().unwrap() >= 0.9,
+        "{fused_loss}"
+    );
     // The quick suite's tyre runs are the 15 patterns at -20 %, the R141 deflation: the fused
     // diagnosis names every one of them within the hour.
     let tyres: Vec<&serde_json::Value> = doc["runs_detail"]
