@@ -119,27 +119,16 @@ pub(crate) struct Scenario {
 /// Driving time allowed after the fault for a detection, s.
 const LIMIT_S: f64 = 3600.0;
 
-fn scenarios(
-    suite: Suite,
+/// The tyre scenarios: every one of the 15 patterns at each of `percents`, `seeds` runs each,
+/// seeds counting up from `first_seed` (the last one used is returned).
+pub(crate) fn tyre_scenarios(
+    percents: &[f64],
     seeds: u64,
     first_seed: u64,
     vehicle: &VehicleDescription,
-) -> Result<Vec<Scenario>, String> {
-    let (percents, seeds): (&[f64], u64) = match suite {
-        Suite::Quick => (&[20.0], 1),
-        Suite::Full | Suite::Soak => (&[15.0, 20.0, 25.0], seeds.max(1)),
-    };
+) -> (Vec<Scenario>, u64) {
     let onset = WARM_SOAK_S + 60.0;
     let done = onset + 120.0;
-    let length = WARM_SOAK_S + DEFLATION_STOP_S + LIMIT_S;
-    let run = |faults, seed| SimConfig {
-        vehicle: vehicle.clone(),
-        cycle: Cycle::Regulation,
-        seed,
-        duration_s: length,
-        faults,
-        road_class: None,
-    };
     let mut out = Vec::new();
     let mut seed = first_seed;
     for &pct in percents {
@@ -151,11 +140,46 @@ fn scenarios(
                     onset_s: onset,
                     done_s: done,
                     limit_s: LIMIT_S,
-                    run: run(deflation_faults(wheels, pct / 100.0), seed),
+                    run: regulation_run(vehicle, deflation_faults(wheels, pct / 100.0), seed),
                 });
             }
         }
     }
+    (out, seed)
+}
+
+/// The deflation levels of the full suite, %.
+pub(crate) const FULL_LEVELS: [f64; 3] = [15.0, 20.0, 25.0];
+
+/// The R141 drive of the scenarios: warm soak, the deflation stop, an hour of driving.
+fn regulation_run(
+    vehicle: &VehicleDescription,
+    faults: Vec<itpms_sim::Fault>,
+    seed: u64,
+) -> SimConfig {
+    SimConfig {
+        vehicle: vehicle.clone(),
+        cycle: Cycle::Regulation,
+        seed,
+        duration_s: WARM_SOAK_S + DEFLATION_STOP_S + LIMIT_S,
+        faults,
+        road_class: None,
+    }
+}
+
+fn scenarios(
+    suite: Suite,
+    seeds: u64,
+    first_seed: u64,
+    vehicle: &VehicleDescription,
+) -> Result<Vec<Scenario>, String> {
+    let (percents, seeds): (&[f64], u64) = match suite {
+        Suite::Quick => (&[20.0], 1),
+        Suite::Full | Suite::Soak => (&FULL_LEVELS, seeds.max(1)),
+    };
+    let onset = WARM_SOAK_S + 60.0;
+    let run = |faults, seed| regulation_run(vehicle, faults, seed);
+    let (mut out, mut seed) = tyre_scenarios(percents, seeds, first_seed, vehicle);
     let corners: &[Wheel] = match suite {
         Suite::Quick => &[Wheel::FL],
         Suite::Full | Suite::Soak => &Wheel::ALL,
@@ -523,7 +547,36 @@ pub(crate) fn percentile(sorted: &[f64], q: f64) -> Option<f64> {
     sorted.get(i).copied()
 }
 
-fn figures(name: &str, results: &[&RunResult], index: usize) -> Figures {
+/// Per party (`parties[i]` is the verdict `i`), its figures per scenario class in the order
+/// the runs first show the classes (the fault-free runs count in every class).
+pub(crate) fn class_figures(
+    parties: &[&str],
+    results: &[RunResult],
+) -> BTreeMap<String, Vec<Figures>> {
+    let mut classes: Vec<String> = Vec::new();
+    for r in results.iter().filter(|r| r.wrong != Wrong::Nothing) {
+        let c = r.wrong.class();
+        if !classes.contains(&c) {
+            classes.push(c);
+        }
+    }
+    let mut by_class: BTreeMap<String, Vec<Figures>> = BTreeMap::new();
+    for c in &classes {
+        let subset: Vec<&RunResult> = results
+            .iter()
+            .filter(|r| &r.wrong.class() == c || r.wrong == Wrong::Nothing)
+            .collect();
+        for (i, party) in parties.iter().enumerate() {
+            by_class
+                .entry((*party).to_string())
+                .or_default()
+                .push(figures(c, &subset, i));
+        }
+    }
+    by_class
+}
+
+pub(crate) fn figures(name: &str, results: &[&RunResult], index: usize) -> Figures {
     let faults: Vec<&Verdict> = results
         .iter()
         .filter(|r| r.wrong != Wrong::Nothing)
@@ -563,7 +616,7 @@ fn figures(name: &str, results: &[&RunResult], index: usize) -> Figures {
     }
 }
 
-fn print_figures(title: &str, rows: &[Figures]) {
+pub(crate) fn print_figures(title: &str, rows: &[Figures]) {
     println!("{title}");
     println!(
         "  {:<26} {:>6} {:>9} {:>9} {:>7} {:>7} {:>7} {:>9} {:>9} {:>13} {:>8}",
@@ -719,27 +772,8 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
     for (i, n) in names.iter().enumerate() {
         groups.push(figures(n, &all, i + 1));
     }
-    let mut classes: Vec<String> = Vec::new();
-    for r in results.iter().filter(|r| r.wrong != Wrong::Nothing) {
-        let c = r.wrong.class();
-        if !classes.contains(&c) {
-            classes.push(c);
-        }
-    }
     let parties: Vec<&str> = groups.iter().map(|g| g.name.as_str()).collect();
-    let mut by_class: BTreeMap<String, Vec<Figures>> = BTreeMap::new();
-    for c in &classes {
-        let subset: Vec<&RunResult> = results
-            .iter()
-            .filter(|r| &r.wrong.class() == c || r.wrong == Wrong::Nothing)
-            .collect();
-        for (i, party) in parties.iter().enumerate() {
-            by_class
-                .entry((*party).to_string())
-                .or_default()
-                .push(figures(c, &subset, i));
-        }
-    }
+    let by_class = class_figures(&parties, &results);
     let fused_by_class = by_class.get("fused").cloned().unwrap_or_default();
     let suite = match args.suite {
         Suite::Quick => "quick",

@@ -1,6 +1,7 @@
 //! `itpms evaluate --fleet`: the 2- and 3-tyre patterns at -20 % on every variant of the
-//! fleet, or with `--suite soak` the soak spread over it; every figure per half (tuning: the
-//! even variants, on which parameters are chosen; test: the odd ones).
+//! fleet, or with `--suite soak` the soak spread over it (with `--suite full` every pattern
+//! at every level: [`crate::fleet_full`]); every figure per half (tuning: the even variants,
+//! on which parameters are chosen; test: the odd ones).
 
 use itpms_core::{Pattern, WheelSet};
 use itpms_detectors::Config;
@@ -88,10 +89,11 @@ pub fn run(args: &EvaluateArgs, config: Config) -> Result<(), String> {
     fleet_config(&config)?;
     let variants = variants(args.vehicles.as_deref())?;
     let configs = variant_configs(&config, &variants)?;
-    if args.suite == Suite::Soak {
-        return soak(args, &variants, &configs);
+    match args.suite {
+        Suite::Soak => soak(args, &variants, &configs),
+        Suite::Full => crate::fleet_full::run(args, &variants, &configs),
+        Suite::Quick => patterns(args, &variants, &configs),
     }
-    patterns(args, &variants, &configs)
 }
 
 /// The soak spread over the fleet.

@@ -12,6 +12,7 @@ mod drive;
 mod evaluate_cmd;
 mod fleet_cmd;
 mod fleet_eval;
+mod fleet_full;
 mod identify_cmd;
 mod magnitude;
 mod model_cmd;

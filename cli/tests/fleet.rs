@@ -44,6 +44,41 @@ fn regulation_on_a_variant_reports_it_with_its_half() {
 }
 
 #[test]
+fn the_full_matrix_runs_every_pattern_at_every_level_on_a_variant() {
+    let (ok, doc) = run_json(
+        &[
+            "evaluate",
+            "--fleet",
+            "--suite",
+            "full",
+            "--vehicles",
+            "1",
+            "--seeds",
+            "1",
+        ],
+        "full.json",
+    );
+    assert!(ok);
+    assert_eq!(doc["suite"], "full");
+    let halves = doc["halves"].as_array().unwrap();
+    assert_eq!(halves.len(), 1);
+    let h = &halves[0];
+    assert_eq!(h["half"], "test");
+    assert_eq!(h["variants"], serde_json::json!([1]));
+    // 15 patterns at three levels, one run each, in six classes per level.
+    let patterns = h["patterns"].as_array().unwrap();
+    assert_eq!(patterns.len(), 45);
+    assert!(patterns.iter().all(|p| p["runs"] == 1));
+    let classes = h["by_class"].as_array().unwrap();
+    assert_eq!(classes.len(), 18);
+    let runs: u64 = classes.iter().map(|c| c["runs"].as_u64().unwrap()).sum();
+    assert_eq!(runs, 45);
+    for m in h["magnitude"].as_array().unwrap() {
+        assert_eq!(m["runs"], 15, "{m}");
+    }
+}
+
+#[test]
 fn evaluate_runs_the_multi_tyre_patterns_on_a_variant() {
     let (ok, doc) = run_json(
         &["evaluate", "--fleet", "--vehicles", "0", "--seeds", "1"],

@@ -15,9 +15,10 @@ use itpms_core::dsp::{Biquad, Decimator, GoertzelBank};
 
 /// The largest deflation evidence the wheel spectrum gave on a tyre without a fault while a
 /// load change was possible, as a share of the decision level, over the fleet soak's tuning
-/// half (`itpms evaluate --fleet --suite soak` prints it per half; docs/validation.md):
-/// added mass moves the torsional resonance only a little, unlike the rolling radii.
-pub const LOAD_EXCURSION: f64 = 0.54;
+/// half (1000 h: `itpms evaluate --fleet --suite soak` prints it per half; 0.81 on the test
+/// half; docs/validation.md): added mass moves the torsional resonance only a little,
+/// unlike the rolling radii, whose evidence reached 700-1500 times the level there.
+pub const LOAD_EXCURSION: f64 = 0.92;
 
 /// Speed bands with a reference of their own, upper edges in m/s. One band: references per
 /// band learn more slowly, and a band first met after a deflation would learn the deflated
