@@ -168,20 +168,16 @@ fn record(v: &Variant, r: &RunResult) -> FleetRun {
     }
 }
 
-/// The pattern matrix over the fleet.
-fn patterns(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Result<(), String> {
-    if !(1..=99).contains(&args.seeds) {
-        return Err(format!(
-            "--seeds {}: 1 to 99 seeds per pattern and vehicle on the fleet",
-            args.seeds
-        ));
-    }
+/// Runs the scenarios `scenarios(i)` of every variant `i` (with its configuration
+/// `configs[i]`) in parallel with a progress bar; each result with its variant's index.
+pub(crate) fn run_on_variants(
+    configs: &[Config],
+    scenarios: impl Fn(usize) -> Vec<Scenario>,
+) -> Result<Vec<(usize, RunResult)>, String> {
     let mut jobs = Vec::new();
-    for (i, (v, c)) in variants.iter().zip(configs).enumerate() {
+    for (i, c) in configs.iter().enumerate() {
         let threshold = decision_threshold(c);
-        for s in scenarios_of(v, args.seeds) {
-            jobs.push((i, threshold, s));
-        }
+        jobs.extend(scenarios(i).into_iter().map(|s| (i, threshold, s)));
     }
     let bar = progress(jobs.len(), "runs")?;
     let results = par_map(&jobs, |(i, threshold, s)| {
@@ -193,9 +189,25 @@ fn patterns(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Re
         r.map(|r| (*i, r))
     });
     bar.finish_and_clear();
+    results.into_iter().collect()
+}
+
+/// The pattern matrix over the fleet.
+fn patterns(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Result<(), String> {
+    if !(1..=99).contains(&args.seeds) {
+        return Err(format!(
+            "--seeds {}: 1 to 99 seeds per pattern and vehicle on the fleet",
+            args.seeds
+        ));
+    }
+    let results = run_on_variants(configs, |i| {
+        variants
+            .get(i)
+            .map(|v| scenarios_of(v, args.seeds))
+            .unwrap_or_default()
+    })?;
     let mut runs = Vec::with_capacity(results.len());
-    for r in results {
-        let (i, r) = r?;
+    for (i, r) in results {
         if let Some(v) = variants.get(i) {
             runs.push(record(v, &r));
         }

@@ -6,14 +6,11 @@
 
 use itpms_detectors::Config;
 use itpms_sim::fleet::{Half, Variant};
-use itpms_sim::harness::par_map;
 use serde::Serialize;
 
 use crate::evaluate_cmd::{
-    EvaluateArgs, FULL_LEVELS, Figures, RunResult, class_figures, decision_threshold,
-    print_figures, run_scenario, tyre_scenarios,
+    EvaluateArgs, FULL_LEVELS, Figures, RunResult, class_figures, print_figures, tyre_scenarios,
 };
-use crate::fleet_cmd::progress;
 use crate::magnitude::MagnitudeFigures;
 use crate::patterns::PatternFigures;
 
@@ -51,28 +48,20 @@ pub fn run(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Res
             args.seeds
         ));
     }
-    let mut jobs = Vec::new();
-    for (i, (v, c)) in variants.iter().zip(configs).enumerate() {
-        let first = args.first_seed + 2_000_000 + 1000 * v.number as u64;
-        let (scenarios, _) = tyre_scenarios(&FULL_LEVELS, args.seeds, first, &v.vehicle);
-        jobs.extend(scenarios.into_iter().map(|s| (i, decision_threshold(c), s)));
-    }
-    let bar = progress(jobs.len(), "runs")?;
-    let results = par_map(&jobs, |(i, threshold, s)| {
-        let r = configs
-            .get(*i)
-            .ok_or_else(|| "no configuration".to_string())
-            .and_then(|c| run_scenario(s, c, *threshold));
-        bar.inc(1);
-        r.map(|r| (*i, r))
-    });
-    bar.finish_and_clear();
+    let results = crate::fleet_eval::run_on_variants(configs, |i| {
+        variants
+            .get(i)
+            .map(|v| {
+                let first = args.first_seed + 2_000_000 + 1000 * v.number as u64;
+                tyre_scenarios(&FULL_LEVELS, args.seeds, first, &v.vehicle).0
+            })
+            .unwrap_or_default()
+    })?;
     let mut by_half: Vec<(Half, Vec<usize>, Vec<RunResult>)> = [Half::Tuning, Half::Test]
         .into_iter()
         .map(|h| (h, Vec::new(), Vec::new()))
         .collect();
-    for r in results {
-        let (i, r) = r?;
+    for (i, r) in results {
         let Some(v) = variants.get(i) else { continue };
         if let Some((_, numbers, runs)) = by_half.iter_mut().find(|(h, ..)| *h == v.half) {
             if !numbers.contains(&v.number) {
