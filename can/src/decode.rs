@@ -37,6 +37,12 @@ impl SignalDef {
         }
     }
 
+    /// The data bytes the signal's bits lie in, first and last.
+    pub fn byte_span(&self) -> (usize, usize) {
+        let span = self.span();
+        (span.first, span.last)
+    }
+
     /// The number of data bytes the signal needs.
     pub fn bytes_needed(&self) -> usize {
         self.span().last + 1

@@ -35,6 +35,16 @@ pub enum CanError {
         /// What is wrong.
         message: String,
     },
+    /// A binary log (BLF, MF4) is corrupt at a byte offset.
+    #[error("{format} at byte {offset}: {message}")]
+    Format {
+        /// The log format.
+        format: &'static str,
+        /// Byte offset in the file.
+        offset: u64,
+        /// What is wrong.
+        message: String,
+    },
     /// A log line is malformed (fatal only in strict mode).
     #[error("line {line}: {message}")]
     Line {

@@ -23,6 +23,7 @@
 //! # Ok::<(), itpms_can::CanError>(())
 //! ```
 
+mod blf;
 mod dbc;
 mod decode;
 mod error;
@@ -31,12 +32,15 @@ mod map;
 mod sim_csv;
 mod synthetic;
 
+pub use blf::{BlfReader, BlfStats};
 pub use dbc::{ByteOrder, Database, MessageDef, Multiplex, RawType, SignalDef, frame_key};
 pub use decode::Decoded;
 pub use error::CanError;
 pub use log::{
     AscState, Frame, FrameReader, LogFormat, ReadStats, parse_asc, parse_candump, write_candump,
 };
-pub use map::{BuildStats, FIELDS, FieldSource, SampleBuilder, SignalMap};
+pub use map::{
+    BuildStats, Condition, Crc8, FIELDS, FieldSource, MessageCheck, SampleBuilder, SignalMap,
+};
 pub use sim_csv::SimCsvReader;
 pub use synthetic::{SyntheticLog, synthetic_candump};

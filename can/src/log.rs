@@ -3,6 +3,7 @@
 
 use std::io::BufRead;
 
+use crate::blf::BlfReader;
 use crate::error::CanError;
 
 /// One CAN frame of a log.
@@ -12,6 +13,9 @@ pub struct Frame {
     pub time_s: f64,
     /// Identifier without the extended flag.
     pub id: u32,
+    /// Bus channel, from 0 (candump: the interface's number; ASC and BLF: the logged
+    /// channel minus one).
+    pub channel: u16,
     /// 29-bit identifier.
     pub extended: bool,
     /// Remote request (no data).
@@ -36,6 +40,7 @@ impl Default for Frame {
         Frame {
             time_s: 0.0,
             id: 0,
+            channel: 0,
             extended: false,
             remote: false,
             fd: false,
@@ -52,9 +57,16 @@ pub enum LogFormat {
     Candump,
     /// Vector ASC: `   0.010000 1  215             Rx   d 8 00 11 ...`.
     Asc,
+    /// Vector BLF (binary logging format).
+    Blf,
 }
 
 impl LogFormat {
+    /// The binary format a log's first bytes say it is (`None`: text, or not known).
+    pub fn detect(head: &[u8]) -> Option<Self> {
+        head.starts_with(b"LOGG").then_some(LogFormat::Blf)
+    }
+
     /// The format a line of a log looks like (`None`: not recognisable).
     pub fn sniff(line: &str) -> Option<Self> {
         let t = line.trim_start();
@@ -107,7 +119,7 @@ pub fn parse_candump(line: &str) -> Result<Option<Frame>, String> {
     let time_s: f64 = time
         .parse()
         .map_err(|_| format!("timestamp `{time}` is not a number"))?;
-    let _interface = parts.next().ok_or("no interface")?;
+    let interface = parts.next().ok_or("no interface")?;
     let body = parts.next().ok_or("no frame")?;
     // An optional trailing R/T (direction) flag.
     let extra = parts.next();
@@ -122,10 +134,13 @@ pub fn parse_candump(line: &str) -> Result<Option<Frame>, String> {
     if (extended && id >= 1 << 29) || (!extended && id >= 1 << 11) {
         return Err(format!("identifier `{id_text}` is out of range"));
     }
+    // The interface's trailing number (`can1`, `vcan0`) is the channel.
+    let digits = interface.trim_start_matches(|c: char| !c.is_ascii_digit());
     let mut frame = Frame {
         time_s,
         id,
         extended,
+        channel: digits.parse().unwrap_or(0),
         ..Frame::default()
     };
     let data = if let Some(fd) = rest.strip_prefix('#') {
@@ -195,11 +210,11 @@ pub fn parse_asc(line: &str, state: &mut AscState) -> Result<Option<Frame>, Stri
         stamp
     };
     state.last_s = time_s;
-    let channel = words.next().ok_or("no channel")?;
-    if channel.parse::<u32>().is_err() {
+    let channel_text = words.next().ok_or("no channel")?;
+    let Ok(channel) = channel_text.parse::<u16>() else {
         // Events such as "CANFD", "Start of measurement", "ErrorFrame".
         return Ok(None);
-    }
+    };
     let id_text = words.next().ok_or("no identifier")?;
     if id_text.eq_ignore_ascii_case("ErrorFrame") {
         return Ok(None);
@@ -218,6 +233,7 @@ pub fn parse_asc(line: &str, state: &mut AscState) -> Result<Option<Frame>, Stri
         time_s,
         id,
         extended,
+        channel: channel.saturating_sub(1),
         ..Frame::default()
     };
     let dlc_text = words.next().ok_or("no length")?;
@@ -281,13 +297,20 @@ pub struct ReadStats {
     pub frames: u64,
     /// Malformed lines skipped.
     pub malformed: u64,
+    /// Objects of a binary log that are not CAN frames (error frames, markers, other
+    /// buses), skipped.
+    pub skipped: u64,
 }
 
-/// Reads frames from a log line by line, reusing one line buffer (constant memory).
-/// Malformed lines are reported to `on_error` with their line number and skipped, or, in
-/// strict mode, end the reading with the error.
+/// Reads frames from a log in constant memory: candump and ASC line by line (one line
+/// buffer), Vector BLF object by object, the format recognised from the first bytes unless
+/// given. Malformed text lines are reported to `on_error` with their line number and
+/// skipped, or, in strict mode, end the reading with the error; a corrupt binary log ends
+/// it with an error naming the byte offset.
 pub struct FrameReader<R> {
-    input: R,
+    /// The text input (taken by the binary reader once recognised).
+    input: Option<R>,
+    blf: Option<BlfReader<R>>,
     format: Option<LogFormat>,
     asc: AscState,
     line: String,
@@ -296,11 +319,12 @@ pub struct FrameReader<R> {
 }
 
 impl<R: BufRead> FrameReader<R> {
-    /// A reader of `input`; the format is sniffed from the first recognisable line unless
-    /// given.
+    /// A reader of `input`; the format is recognised from the first bytes (BLF) or the first
+    /// recognisable line (candump, ASC) unless given.
     pub fn new(input: R, format: Option<LogFormat>, strict: bool) -> Self {
         FrameReader {
-            input,
+            input: Some(input),
+            blf: None,
             format,
             asc: AscState::default(),
             line: String::with_capacity(256),
@@ -314,14 +338,53 @@ impl<R: BufRead> FrameReader<R> {
         self.stats
     }
 
+    /// The format read (`None` until recognised).
+    pub fn format(&self) -> Option<LogFormat> {
+        self.format
+    }
+
+    /// Opens the binary reader when the first bytes say the log is binary.
+    fn open_binary(&mut self) -> Result<(), CanError> {
+        if self.blf.is_some() || matches!(self.format, Some(LogFormat::Candump | LogFormat::Asc)) {
+            return Ok(());
+        }
+        let Some(input) = self.input.as_mut() else {
+            return Ok(());
+        };
+        if self.format.is_none() {
+            let head = input.fill_buf().map_err(|e| CanError::Io {
+                path: "log".into(),
+                message: e.to_string(),
+            })?;
+            self.format = LogFormat::detect(head);
+        }
+        if self.format == Some(LogFormat::Blf)
+            && let Some(input) = self.input.take()
+        {
+            self.blf = Some(BlfReader::new(input)?);
+        }
+        Ok(())
+    }
+
     /// The next frame; `Ok(None)` at the end. Malformed lines go to `on_error` (and are
     /// skipped) unless the reader is strict, when the first is returned as the error.
     pub fn next_frame(
         &mut self,
         mut on_error: impl FnMut(&CanError),
     ) -> Result<Option<Frame>, CanError> {
+        self.open_binary()?;
+        if let Some(blf) = self.blf.as_mut() {
+            let frame = blf.next_frame()?;
+            let st = blf.stats();
+            self.stats.frames = st.frames;
+            self.stats.skipped = st.error_frames + st.skipped;
+            return Ok(frame);
+        }
+        let Some(input) = self.input.as_mut() else {
+            return Ok(None);
+        };
         loop {
-            if !next_line(&mut self.input, &mut self.line)? {
+            if !next_line(input, &mut self.line)? {
                 return Ok(None);
             }
             self.stats.lines += 1;
@@ -332,7 +395,7 @@ impl<R: BufRead> FrameReader<R> {
                 Some(LogFormat::Candump) => parse_candump(&self.line),
                 Some(LogFormat::Asc) => parse_asc(&self.line, &mut self.asc),
                 None if self.line.trim().is_empty() => Ok(None),
-                None => Err("not a candump or ASC line".to_string()),
+                _ => Err("not a candump or ASC line".to_string()),
             };
             match parsed {
                 Ok(Some(frame)) => {

@@ -29,6 +29,118 @@ pub struct FieldSource {
     /// Extra factor on the decoded value (e.g. -1 for an opposite sign convention).
     #[serde(default = "one")]
     pub scale: f64,
+    /// A signal of the same message that carries the field's sign, the field's own signal
+    /// its magnitude (VW's `LWI_VZ_Lenkradwinkel` beside `LWI_Lenkradwinkel`).
+    #[serde(default)]
+    pub sign: Option<String>,
+    /// The raw value of `sign` that makes the field negative (default 1; 0 for the opposite
+    /// convention).
+    #[serde(default = "one_u64")]
+    pub sign_negative: u64,
+    /// The field is invalid while this signal of the same message has this raw value (a
+    /// qualifier bit such as VW's `ESP_QBit_Gierrate`).
+    #[serde(default)]
+    pub invalid_if: Option<Condition>,
+    /// The field is valid only while this signal of the same message has this raw value (a
+    /// validity flag).
+    #[serde(default)]
+    pub valid_if: Option<Condition>,
+    /// Raw values of the field's own signal that mean "no value" (sentinels such as all
+    /// ones).
+    #[serde(default)]
+    pub invalid_raw: Vec<u64>,
+}
+
+/// A condition on another signal of the same message: it has the raw value `value`.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Condition {
+    /// DBC signal name.
+    pub signal: String,
+    /// Its raw value (default 1).
+    #[serde(default = "one_u64")]
+    pub value: u64,
+}
+
+/// The end-to-end protection of one message: an alive counter that must advance, a
+/// checksum that must hold. A frame that fails either is dropped and counted.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MessageCheck {
+    /// The alive counter's signal: a frame whose counter equals the previous frame's
+    /// (stuck or repeated) is dropped; a jump (frames lost) is accepted.
+    #[serde(default)]
+    pub counter: Option<String>,
+    /// The checksum's signal, checked with `crc`.
+    #[serde(default)]
+    pub checksum: Option<String>,
+    /// The CRC-8 the checksum is (needed with `checksum`).
+    #[serde(default)]
+    pub crc: Option<Crc8>,
+}
+
+/// A CRC-8 as the AUTOSAR E2E profiles use it: over the message's data bytes but the
+/// checksum's own, then the data identifier, MSB first, no reflection.
+#[derive(Clone, Debug, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Crc8 {
+    /// Polynomial (0x2F for AUTOSAR's CRC-8H2F, 0x1D for SAE J1850).
+    pub poly: u8,
+    /// Initial value (default 0xFF).
+    #[serde(default = "all_ones")]
+    pub init: u8,
+    /// Final XOR (default 0xFF).
+    #[serde(default = "all_ones")]
+    pub xor_out: u8,
+    /// Data identifiers, one per counter value (taken at the counter modulo their number;
+    /// one value for all; none: no data identifier).
+    #[serde(default)]
+    pub data_ids: Vec<u8>,
+}
+
+impl Crc8 {
+    /// The CRC of `data` but the bytes `skip` (first, last), then the data identifier for
+    /// `counter`.
+    ///
+    /// ```
+    /// use itpms_can::Crc8;
+    /// // AUTOSAR's CRC-8H2F check value: "123456789" gives 0xDF.
+    /// let crc = Crc8 { poly: 0x2F, init: 0xFF, xor_out: 0xFF, data_ids: vec![] };
+    /// assert_eq!(crc.compute(b"123456789", None, 0), 0xDF);
+    /// ```
+    pub fn compute(&self, data: &[u8], skip: Option<(usize, usize)>, counter: u64) -> u8 {
+        let mut crc = self.init;
+        let mut step = |b: u8| {
+            crc ^= b;
+            for _ in 0..8 {
+                crc = if crc & 0x80 != 0 {
+                    (crc << 1) ^ self.poly
+                } else {
+                    crc << 1
+                };
+            }
+        };
+        for (i, &b) in data.iter().enumerate() {
+            if skip.is_none_or(|(a, z)| i < a || i > z) {
+                step(b);
+            }
+        }
+        if !self.data_ids.is_empty() {
+            let k = (counter % self.data_ids.len() as u64) as usize;
+            if let Some(&id) = self.data_ids.get(k) {
+                step(id);
+            }
+        }
+        crc ^ self.xor_out
+    }
+}
+
+fn one_u64() -> u64 {
+    1
+}
+
+fn all_ones() -> u8 {
+    0xFF
 }
 
 fn default_timeout_ms() -> f64 {
@@ -61,6 +173,9 @@ pub struct SignalMap {
     pub rolling_radius_m: Option<f64>,
     /// Field name -> source (see [`FIELDS`]).
     pub fields: BTreeMap<String, FieldSource>,
+    /// Message name -> its alive counter and checksum (off unless configured).
+    #[serde(default)]
+    pub messages: BTreeMap<String, MessageCheck>,
 }
 
 /// What a field measures, which fixes the units it accepts.
@@ -171,6 +286,20 @@ fn target_of(name: &str) -> Option<(Target, Quantity)> {
 /// speeds in linear units need the rolling radius.
 fn to_si(quantity: Quantity, unit: &str, radius: Option<f64>) -> Option<(f64, f64)> {
     let u = unit.trim().to_ascii_lowercase().replace(' ', "");
+    // The ASAM-style unit names of VW group DBCs (`Unit_KiloMeterPerHour`).
+    let u = match u.as_str() {
+        "unit_kilometerperhour" => "km/h".to_string(),
+        "unit_meterpersecond" | "unit_meterpersecon" => "m/s".to_string(),
+        "unit_degreofarc" => "deg".to_string(),
+        "unit_degreofarcpersecon" | "unit_degreofarcpersecond" => "deg/s".to_string(),
+        "unit_meterperseconsquar" | "unit_meterpersecondsquare" => "m/s^2".to_string(),
+        "unit_forceofgravi" | "unit_forceofgravity" => "g".to_string(),
+        "unit_degreofcelsi" | "unit_degreeofcelsius" => "degc".to_string(),
+        "unit_milliminute" | "unit_minutinver" => "rpm".to_string(),
+        "unit_millimeter" | "unit_millimete" => "mm".to_string(),
+        "unit_meter" => "m".to_string(),
+        _ => u,
+    };
     let deg = std::f64::consts::PI / 180.0;
     let linear = |u: &str| match u {
         "m/s" | "mps" => Some(1.0),
@@ -227,6 +356,70 @@ struct Field {
     offset: f64,
     range: Option<(f64, f64)>,
     timeout_s: f64,
+    /// The sign signal and its raw value for negative.
+    sign: Option<(usize, u64)>,
+    /// Invalid while this signal has this raw value.
+    invalid_if: Option<(usize, u64)>,
+    /// Valid only while this signal has this raw value.
+    valid_if: Option<(usize, u64)>,
+    invalid_raw: Vec<u64>,
+}
+
+/// A message's compiled end-to-end check.
+#[derive(Clone, Debug, PartialEq)]
+struct Check {
+    counter: Option<usize>,
+    checksum: Option<(usize, Crc8)>,
+    /// The last accepted counter value.
+    last: Option<u64>,
+    /// The counter value the next encoded frame carries.
+    next: u64,
+}
+
+impl Check {
+    /// Whether a frame of `m` with `data` passes; counts the failure in `stats`.
+    fn accept(&mut self, m: &MessageDef, data: &[u8], stats: &mut BuildStats) -> bool {
+        let counter = self
+            .counter
+            .and_then(|i| m.signals.get(i))
+            .and_then(|s| s.raw(data));
+        if let Some((ci, crc)) = &self.checksum {
+            let Some(s) = m.signals.get(*ci) else {
+                return false;
+            };
+            let ok = s.raw(data).is_some_and(|got| {
+                got == u64::from(crc.compute(data, Some(s.byte_span()), counter.unwrap_or(0)))
+            });
+            if !ok {
+                stats.checksum_failed += 1;
+                return false;
+            }
+        }
+        if self.counter.is_some() {
+            if counter.is_none() || counter == self.last {
+                stats.counter_stuck += 1;
+                return false;
+            }
+            self.last = counter;
+        }
+        true
+    }
+
+    /// Writes the counter and the checksum into an encoded frame of `m`.
+    fn seal(&mut self, m: &MessageDef, data: &mut [u8]) {
+        let counter = self.next;
+        if let Some(s) = self.counter.and_then(|i| m.signals.get(i)) {
+            let modulus = 1u64 << s.size.min(63);
+            s.insert(data, counter % modulus);
+            self.next = (counter + 1) % modulus;
+        }
+        if let Some((ci, crc)) = &self.checksum
+            && let Some(s) = m.signals.get(*ci)
+        {
+            let value = crc.compute(data, Some(s.byte_span()), counter);
+            s.insert(data, u64::from(value));
+        }
+    }
 }
 
 impl Field {
@@ -277,6 +470,12 @@ pub struct BuildStats {
     pub samples: u64,
     /// Of those, samples made without the tick message (it had stopped coming).
     pub stand_in: u64,
+    /// Frames dropped because their alive counter had not advanced (stuck or repeated).
+    pub counter_stuck: u64,
+    /// Frames dropped because their checksum failed.
+    pub checksum_failed: u64,
+    /// Mapped values invalid by their qualifier, validity flag or sentinel raw value.
+    pub qualified_invalid: u64,
 }
 
 /// Turns frames into samples through a compiled [`SignalMap`].
@@ -287,6 +486,8 @@ pub struct SampleBuilder {
     latest: Vec<Option<Latest>>,
     /// Message index -> the fields it carries.
     routes: HashMap<usize, Vec<usize>>,
+    /// Message index -> its end-to-end check.
+    checks: HashMap<usize, Check>,
     tick: usize,
     t0: Option<f64>,
     stats: BuildStats,
@@ -314,6 +515,17 @@ impl SignalMap {
         })?;
         Self::parse(&text)
     }
+}
+
+/// The index of signal `name` of message `m`, or an error for `field` naming it.
+fn signal_index(m: &MessageDef, field: &str, name: &str) -> Result<usize, CanError> {
+    m.signals
+        .iter()
+        .position(|s| s.name == name)
+        .ok_or_else(|| CanError::Map {
+            field: field.into(),
+            message: format!("message `{}` has no signal `{name}`", m.name),
+        })
 }
 
 fn resolve<'a>(
@@ -373,6 +585,16 @@ impl SampleBuilder {
             if !src.scale.is_finite() {
                 return Err(err("scale must be finite".into()));
             }
+            let cond = |c: &Option<Condition>| -> Result<Option<(usize, u64)>, CanError> {
+                c.as_ref()
+                    .map(|c| Ok((signal_index(m, name, &c.signal)?, c.value)))
+                    .transpose()
+            };
+            let sign = src
+                .sign
+                .as_ref()
+                .map(|g| Ok::<_, CanError>((signal_index(m, name, g)?, src.sign_negative)))
+                .transpose()?;
             routes.entry(mi).or_default().push(fields.len());
             fields.push(Field {
                 target,
@@ -382,9 +604,49 @@ impl SampleBuilder {
                 offset,
                 range: (s.min < s.max).then_some((s.min, s.max)),
                 timeout_s: src.timeout_ms * 1e-3,
+                sign,
+                invalid_if: cond(&src.invalid_if)?,
+                valid_if: cond(&src.valid_if)?,
+                invalid_raw: src.invalid_raw.clone(),
             });
         }
+        let mut checks = HashMap::new();
+        for (name, check) in &map.messages {
+            let field = format!("messages.{name}");
+            let (mi, m) = resolve(&db, &field, name)?;
+            let counter = check
+                .counter
+                .as_ref()
+                .map(|c| signal_index(m, &field, c))
+                .transpose()?;
+            let checksum = match (&check.checksum, &check.crc) {
+                (Some(c), Some(crc)) => Some((signal_index(m, &field, c)?, crc.clone())),
+                (None, None) => None,
+                (Some(_), None) => {
+                    return Err(CanError::Map {
+                        field,
+                        message: "a checksum needs its crc (poly, init, xor_out, data_ids)".into(),
+                    });
+                }
+                (None, Some(_)) => {
+                    return Err(CanError::Map {
+                        field,
+                        message: "crc without the checksum signal it checks".into(),
+                    });
+                }
+            };
+            checks.insert(
+                mi,
+                Check {
+                    counter,
+                    checksum,
+                    last: None,
+                    next: 0,
+                },
+            );
+        }
         Ok(SampleBuilder {
+            checks,
             latest: vec![None; fields.len()],
             db,
             fields,
@@ -409,10 +671,12 @@ impl SampleBuilder {
     }
 
     /// Encodes `sample` as the frames of the mapped messages (the tick message last), each
-    /// stamped `time_s`: every field through its unit into its signal; an invalid field is
-    /// sent as all ones (outside the DBC's range where it has one), an absent message not
-    /// at all.
-    pub fn encode(&self, sample: &VehicleSample<'_>, time_s: f64, out: &mut Vec<Frame>) {
+    /// stamped `time_s`: every field through its unit into its signal (a magnitude and its
+    /// sign signal where the map says so, the qualifier and validity flag set to say valid);
+    /// an invalid field is sent as its first sentinel, or its qualifier set, or all ones
+    /// (outside the DBC's range where it has one); an absent message not at all. Alive
+    /// counters advance by one per frame and checksums are computed.
+    pub fn encode(&mut self, sample: &VehicleSample<'_>, time_s: f64, out: &mut Vec<Frame>) {
         out.clear();
         let mut order: Vec<usize> = self
             .routes
@@ -440,16 +704,13 @@ impl SampleBuilder {
                     continue;
                 }
                 any = true;
-                let Some(s) = m.signals.get(f.signal) else {
-                    continue;
-                };
-                let raw = match signal.finite() {
-                    Some(v) => s.raw_of((v - f.offset) / f.factor),
-                    None => u64::MAX >> (64 - s.size),
-                };
-                s.insert(&mut frame.data, raw);
+                write_field(f, m, signal.finite(), &mut frame.data);
             }
             if any || mi == self.tick {
+                if let Some(check) = self.checks.get_mut(&mi) {
+                    let len = usize::from(frame.len);
+                    check.seal(m, frame.data.get_mut(..len).unwrap_or(&mut []));
+                }
                 out.push(frame);
             }
         }
@@ -474,6 +735,11 @@ impl SampleBuilder {
         match (routes.get(&mi), db.messages().get(mi)) {
             (Some(route), Some(m)) if !frame.remote => {
                 let data = frame.payload();
+                if let Some(check) = self.checks.get_mut(&mi)
+                    && !check.accept(m, data, &mut self.stats)
+                {
+                    return None;
+                }
                 for &fi in route {
                     let (Some(f), Some(slot)) = (fields.get(fi), latest.get_mut(fi)) else {
                         continue;
@@ -481,22 +747,9 @@ impl SampleBuilder {
                     if !m.present(f.signal, data) {
                         continue;
                     }
-                    let decoded = m.signals.get(f.signal).and_then(|s| s.decode(data));
-                    let valid = match decoded {
-                        None => {
-                            self.stats.short += 1;
-                            false
-                        }
-                        Some(v) => match f.range {
-                            Some(range) if !within(v, range) => {
-                                self.stats.out_of_range += 1;
-                                false
-                            }
-                            _ => v.is_finite(),
-                        },
-                    };
+                    let (value, valid) = read_field(f, m, data, &mut self.stats);
                     *slot = Some(Latest {
-                        value: decoded.map_or(f64::NAN, |v| v * f.factor + f.offset),
+                        value,
                         time_s: t,
                         valid,
                     });
@@ -561,6 +814,97 @@ impl SampleBuilder {
         }
         s
     }
+}
+
+/// Writes a field's value (`None`: invalid) into a frame of `m`.
+fn write_field(f: &Field, m: &MessageDef, value: Option<f64>, data: &mut [u8]) {
+    let Some(s) = m.signals.get(f.signal) else {
+        return;
+    };
+    let set = |i: usize, raw: u64, data: &mut [u8]| {
+        if let Some(q) = m.signals.get(i) {
+            q.insert(data, raw);
+        }
+    };
+    // The other raw value of a one-bit flag (for wider ones, 0 or 1).
+    let other = |v: u64| u64::from(v == 0);
+    match value {
+        Some(v) => {
+            let phys = (v - f.offset) / f.factor;
+            let phys = match f.sign {
+                Some((i, negative)) => {
+                    set(
+                        i,
+                        if phys < 0.0 {
+                            negative
+                        } else {
+                            other(negative)
+                        },
+                        data,
+                    );
+                    phys.abs()
+                }
+                None => phys,
+            };
+            s.insert(data, s.raw_of(phys));
+            if let Some((i, v)) = f.invalid_if {
+                set(i, other(v), data);
+            }
+            if let Some((i, v)) = f.valid_if {
+                set(i, v, data);
+            }
+        }
+        None => {
+            let all_ones = u64::MAX >> (64 - s.size);
+            s.insert(data, f.invalid_raw.first().copied().unwrap_or(all_ones));
+            if let Some((i, v)) = f.invalid_if {
+                set(i, v, data);
+            }
+            if let Some((i, v)) = f.valid_if {
+                set(i, other(v), data);
+            }
+        }
+    }
+}
+
+/// A field's value in a frame of `m` (SI) and whether it is valid: the signal's
+/// magnitude, signed by the sign signal, checked against the DBC's range, the sentinels,
+/// the qualifier and the validity flag.
+fn read_field(f: &Field, m: &MessageDef, data: &[u8], stats: &mut BuildStats) -> (f64, bool) {
+    let raw_of = |i: usize| m.signals.get(i).and_then(|s| s.raw(data));
+    let Some(s) = m.signals.get(f.signal) else {
+        return (f64::NAN, false);
+    };
+    let Some(raw) = s.raw(data) else {
+        stats.short += 1;
+        return (f64::NAN, false);
+    };
+    let qualified = f.invalid_raw.contains(&raw)
+        || f.invalid_if
+            .is_some_and(|(i, v)| raw_of(i).is_none_or(|r| r == v))
+        || f.valid_if.is_some_and(|(i, v)| raw_of(i) != Some(v));
+    if qualified {
+        stats.qualified_invalid += 1;
+        return (f64::NAN, false);
+    }
+    let magnitude = s.physical(raw);
+    if f.range.is_some_and(|range| !within(magnitude, range)) {
+        stats.out_of_range += 1;
+        return (f64::NAN, false);
+    }
+    let sign = match f.sign {
+        None => 1.0,
+        Some((i, negative)) => match raw_of(i) {
+            Some(r) if r == negative => -1.0,
+            Some(_) => 1.0,
+            None => {
+                stats.short += 1;
+                return (f64::NAN, false);
+            }
+        },
+    };
+    let value = sign * magnitude * f.factor + f.offset;
+    (value, value.is_finite())
 }
 
 /// Whether `v` is inside the DBC's range (with a rounding margin).

@@ -25,7 +25,7 @@ fn close(a: Signal<f64>, b: Signal<f64>, tol: f64) -> bool {
 
 #[test]
 fn a_simulated_drive_survives_the_bus() {
-    let encoder = sim_builder();
+    let mut encoder = sim_builder();
     let mut decoder = sim_builder();
     let mut sim = Simulator::new(SimConfig::new(Cycle::Urban, 120.0, 4)).unwrap();
     let mut frames = Vec::new();
@@ -170,4 +170,184 @@ fn stale_short_and_out_of_range_signals_are_invalid() {
     assert!(b.push(&frame(0.24, 0x7FF, &[0; 8])).is_none());
     let st = b.stats();
     assert_eq!((st.short, st.out_of_range, st.ignored), (2, 4, 1));
+}
+
+/// A VW-style message: checksum byte, 4-bit counter, a qualifier bit, a magnitude and its
+/// sign bit; and a wheel-speed tick message.
+const E2E_DBC: &str = r#"
+BO_ 134 LWI_01: 8 XXX
+ SG_ CHECKSUM : 0|8@1+ (1,0) [0|255] "" XXX
+ SG_ COUNTER : 8|4@1+ (1,0) [0|15] "" XXX
+ SG_ LWI_QBit_Lenkradwinkel : 15|1@1+ (1,0) [0|1] "" XXX
+ SG_ LWI_Lenkradwinkel : 16|13@1+ (0.1,0) [0|800] "Unit_DegreOfArc" XXX
+ SG_ LWI_VZ_Lenkradwinkel : 29|1@1+ (1,0) [0|1] "" XXX
+ SG_ LWI_Status : 30|2@1+ (1,0) [0|3] "" XXX
+
+BO_ 178 ESP_19: 8 XXX
+ SG_ ESP_HL_Radgeschw_02 : 0|16@1+ (0.0075,0) [0|491.49] "Unit_KiloMeterPerHour" XXX
+"#;
+
+const E2E_MAP: &str = r#"
+tick = "ESP_19"
+rolling_radius_m = 0.3
+[fields.steering_wheel_angle]
+message = "LWI_01"
+signal = "LWI_Lenkradwinkel"
+sign = "LWI_VZ_Lenkradwinkel"
+invalid_if = { signal = "LWI_QBit_Lenkradwinkel", value = 1 }
+valid_if = { signal = "LWI_Status", value = 2 }
+invalid_raw = [8191]
+[fields.wheel_speed_rl]
+message = "ESP_19"
+signal = "ESP_HL_Radgeschw_02"
+[messages.LWI_01]
+counter = "COUNTER"
+checksum = "CHECKSUM"
+crc = { poly = 0x2F, init = 0xFF, xor_out = 0xFF, data_ids = [0x86] }
+"#;
+
+fn e2e_builder() -> SampleBuilder {
+    let db = Database::parse(E2E_DBC).unwrap();
+    SampleBuilder::new(db, &SignalMap::parse(E2E_MAP).unwrap()).unwrap()
+}
+
+fn lwi(t: f64, counter: u8, qbit: bool, magnitude_raw: u16, negative: bool, status: u8) -> Frame {
+    let mut d = [0u8; 8];
+    d[1] = counter & 0x0F | if qbit { 0x80 } else { 0 };
+    let bits = u32::from(magnitude_raw & 0x1FFF)
+        | if negative { 1 << 13 } else { 0 }
+        | u32::from(status & 3) << 14;
+    d[2] = bits as u8;
+    d[3] = (bits >> 8) as u8;
+    // CRC-8H2F over bytes 1..8, then the data identifier 0x86 (opendbc's
+    // volkswagen_mqb_meb_checksum for LWI_01).
+    let mut crc = 0xFFu8;
+    for b in d[1..].iter().chain(std::iter::once(&0x86u8)) {
+        crc ^= b;
+        for _ in 0..8 {
+            crc = if crc & 0x80 != 0 {
+                (crc << 1) ^ 0x2F
+            } else {
+                crc << 1
+            };
+        }
+    }
+    d[0] = crc ^ 0xFF;
+    let mut f = Frame {
+        time_s: t,
+        id: 134,
+        len: 8,
+        ..Frame::default()
+    };
+    f.data[..8].copy_from_slice(&d);
+    f
+}
+
+fn tick(b: &mut SampleBuilder, t: f64) -> itpms_core::VehicleSample<'static> {
+    let mut f = Frame {
+        time_s: t,
+        id: 178,
+        len: 8,
+        ..Frame::default()
+    };
+    f.data[..2].copy_from_slice(&[0x10, 0x27]);
+    b.push(&f).unwrap()
+}
+
+#[test]
+fn sign_qualifier_sentinel_counter_and_checksum() {
+    let mut b = e2e_builder();
+    let deg = std::f64::consts::PI / 180.0;
+    // 12.3 deg, negative: -12.3 deg (to the right).
+    b.push(&lwi(0.0, 0, false, 123, true, 2));
+    let s = tick(&mut b, 0.005);
+    assert!((s.steering_wheel_angle_rad.get().unwrap() + 12.3 * deg).abs() < 1e-9);
+    assert!(
+        (s.wheel_speed_radps[Wheel::RL].get().unwrap() - 0x2710 as f64 * 0.0075 / 3.6 / 0.3).abs()
+            < 1e-9
+    );
+    // Positive.
+    b.push(&lwi(0.01, 1, false, 123, false, 2));
+    let s = tick(&mut b, 0.015);
+    assert!((s.steering_wheel_angle_rad.get().unwrap() - 12.3 * deg).abs() < 1e-9);
+    // The qualifier bit set: invalid.
+    b.push(&lwi(0.02, 2, true, 123, false, 2));
+    assert_eq!(
+        tick(&mut b, 0.025).steering_wheel_angle_rad,
+        Signal::Invalid
+    );
+    // The validity flag not 2: invalid.
+    b.push(&lwi(0.03, 3, false, 123, false, 1));
+    assert_eq!(
+        tick(&mut b, 0.035).steering_wheel_angle_rad,
+        Signal::Invalid
+    );
+    // The sentinel raw value: invalid.
+    b.push(&lwi(0.04, 4, false, 8191, false, 2));
+    assert_eq!(
+        tick(&mut b, 0.045).steering_wheel_angle_rad,
+        Signal::Invalid
+    );
+    // A good frame, then the same counter again (stuck): dropped, the old value stays.
+    b.push(&lwi(0.05, 5, false, 100, false, 2));
+    b.push(&lwi(0.055, 5, false, 200, false, 2));
+    let s = tick(&mut b, 0.06);
+    assert!((s.steering_wheel_angle_rad.get().unwrap() - 10.0 * deg).abs() < 1e-9);
+    // A corrupted checksum: dropped.
+    let mut bad = lwi(0.07, 6, false, 300, false, 2);
+    bad.data[0] ^= 0x01;
+    b.push(&bad);
+    let s = tick(&mut b, 0.075);
+    assert!((s.steering_wheel_angle_rad.get().unwrap() - 10.0 * deg).abs() < 1e-9);
+    // A counter jump (frames lost) is accepted; the wrap from 15 to 0 too.
+    b.push(&lwi(0.08, 15, false, 400, false, 2));
+    b.push(&lwi(0.09, 0, false, 450, false, 2));
+    let s = tick(&mut b, 0.095);
+    assert!((s.steering_wheel_angle_rad.get().unwrap() - 45.0 * deg).abs() < 1e-9);
+    let st = b.stats();
+    assert_eq!(
+        (st.counter_stuck, st.checksum_failed, st.qualified_invalid),
+        (1, 1, 3)
+    );
+}
+
+#[test]
+fn encoded_frames_carry_sign_qualifier_counter_and_checksum() {
+    let mut enc = e2e_builder();
+    let mut dec = e2e_builder();
+    let mut frames = Vec::new();
+    for k in 0..40 {
+        let angle = (k as f64 - 20.0) * 0.05;
+        let sample = itpms_core::VehicleSample {
+            time_s: k as f64 * 0.01,
+            steering_wheel_angle_rad: if k == 7 {
+                Signal::Invalid
+            } else {
+                Signal::Valid(angle)
+            },
+            wheel_speed_radps: itpms_core::PerWheel::splat(Signal::Valid(20.0)),
+            ..Default::default()
+        };
+        enc.encode(&sample, sample.time_s, &mut frames);
+        assert_eq!(frames.len(), 2);
+        // The counter advances modulo 16 and the checksum is opendbc's.
+        let lwi_frame = frames[0];
+        assert_eq!(u64::from(lwi_frame.data[1] & 0x0F), k % 16);
+        let mut out = None;
+        for f in &frames {
+            out = dec.push(f).or(out);
+        }
+        let got = out.expect("a sample per tick").steering_wheel_angle_rad;
+        if k == 7 {
+            assert_eq!(got, Signal::Invalid);
+        } else {
+            let v = got.get().unwrap_or_else(|| panic!("{k}: {got:?}"));
+            assert!(
+                (v - angle).abs() < 0.051f64.to_radians(),
+                "{k}: {got:?} vs {angle}"
+            );
+        }
+    }
+    let st = dec.stats();
+    assert_eq!((st.counter_stuck, st.checksum_failed), (0, 0));
 }

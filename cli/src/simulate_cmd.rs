@@ -175,7 +175,7 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         road_class,
     })
     .map_err(|e| e.to_string())?;
-    let encoder = match args.format.as_str() {
+    let mut encoder = match args.format.as_str() {
         "csv" => None,
         "candump" => {
             let (Some(dbc), Some(map)) = (&args.dbc, &args.map) else {
@@ -198,7 +198,7 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
     let mut frames = Vec::new();
     let mut rows = 0u64;
     while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
-        match &encoder {
+        match &mut encoder {
             None => itpms_sim::csv::write_row(&mut out, &tick).map_err(io)?,
             Some(enc) => {
                 // Logged as candump does: seconds since the epoch (the drive starts at

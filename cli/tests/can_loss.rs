@@ -25,7 +25,7 @@ fn builder() -> SampleBuilder {
 /// (deflation alarm, lit before, lit after s of driving in the fault, off for good after
 /// the end, s of driving)
 fn run(message: &str) -> (bool, bool, Option<f64>, Option<f64>) {
-    let encoder = builder();
+    let mut encoder = builder();
     let mut decoder = builder();
     let lost = encoder.database().message_by_name(message).unwrap().1.id;
     let cfg = SimConfig::new(Cycle::Regulation, FAULT_AT_S + FAULT_FOR_S + AFTER_S, 11);
