@@ -49,6 +49,14 @@ pub struct FieldSource {
     /// ones).
     #[serde(default)]
     pub invalid_raw: Vec<u64>,
+    /// Whether a value outside the DBC's `[min|max]` is invalid (default true; false for
+    /// DBCs whose ranges are wrong, such as opendbc's Toyota `KINEMATICS`).
+    #[serde(default = "yes")]
+    pub use_dbc_range: bool,
+}
+
+fn yes() -> bool {
+    true
 }
 
 /// A condition on another signal of the same message: it has the raw value `value`.
@@ -316,7 +324,7 @@ fn to_si(quantity: Quantity, unit: &str, radius: Option<f64>) -> Option<(f64, f6
         },
         Quantity::Angle => match u.as_str() {
             "rad" => (1.0, 0.0),
-            "deg" | "°" => (deg, 0.0),
+            "deg" | "°" | "degrees" | "degree" => (deg, 0.0),
             _ => return None,
         },
         Quantity::AngularRate => match u.as_str() {
@@ -602,7 +610,7 @@ impl SampleBuilder {
                 signal: si,
                 factor: factor * src.scale,
                 offset,
-                range: (s.min < s.max).then_some((s.min, s.max)),
+                range: (src.use_dbc_range && s.min < s.max).then_some((s.min, s.max)),
                 timeout_s: src.timeout_ms * 1e-3,
                 sign,
                 invalid_if: cond(&src.invalid_if)?,

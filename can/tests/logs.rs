@@ -2,7 +2,12 @@
 //! BLFWriter and MF4Writer, and a BLF written object by object (header version 2,
 //! CAN_MESSAGE2, CAN_FD_MESSAGE_64, a marker, compressed and uncompressed containers);
 //! the expected frames are python-can's readers' output (tests/data/make_logs.py).
-#![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing, missing_docs)]
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    missing_docs
+)]
 
 use std::io::BufReader;
 use std::path::PathBuf;

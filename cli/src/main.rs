@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod availability;
 mod calibration;
 mod can_cmd;
 mod drive;
@@ -18,6 +19,7 @@ mod magnitude;
 mod model_cmd;
 mod patterns;
 mod regulation_cmd;
+mod replay_cmd;
 mod report;
 mod simulate_cmd;
 mod soak;
@@ -47,12 +49,14 @@ enum Command {
     /// acceleration (batch least squares and instrumental variables), with the physical
     /// parameters it implies and the fit.
     Identify(identify_cmd::IdentifyArgs),
-    /// Decode a CAN log (candump or Vector ASC) with a DBC file: one line, or one JSON
+    /// Decode a CAN log (candump, Vector ASC or BLF) with a DBC file: one line, or one JSON
     /// object, per frame of a message the DBC knows.
     Decode(can_cmd::DecodeArgs),
-    /// Run the supervisor over a recorded drive (a CAN log with its DBC and signal map, or
-    /// the CSV `itpms simulate` writes): one line per diagnosis change and a summary.
-    Replay(can_cmd::ReplayArgs),
+    /// Run the supervisor over a recorded drive (CAN logs with their DBC and signal map, or
+    /// the CSV `itpms simulate` writes): one line per diagnosis change, one per lasting
+    /// change of a detector's status (naming the signal it misses), and a summary with each
+    /// detector's share of time available, learning, outside its zone or missing a signal.
+    Replay(replay_cmd::ReplayArgs),
 }
 
 fn main() -> ExitCode {
@@ -87,7 +91,7 @@ fn main() -> ExitCode {
         Command::Evaluate(args) => evaluate_cmd::run(args),
         Command::Identify(args) => identify_cmd::run(args),
         Command::Decode(args) => can_cmd::decode(args),
-        Command::Replay(args) => can_cmd::replay(args),
+        Command::Replay(args) => replay_cmd::replay(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -288,7 +288,11 @@ fn a_replay_names_the_signal_lost() {
     );
     assert_eq!(lit["lost_signals"], serde_json::json!(["gps_speed"]));
     assert!((590.0..700.0).contains(&t), "{t}");
-    let last = lines.iter().rev().find(|l| l.get("t").is_some()).unwrap();
+    let last = lines
+        .iter()
+        .rev()
+        .find(|l| l.get("lamp").is_some())
+        .unwrap();
     assert_eq!(last["malfunction"], false, "off after the outage: {last}");
     assert_eq!(last["lost_signals"], serde_json::json!([]));
 }

@@ -1,0 +1,282 @@
+//! The ready-made signal maps (`can/maps/`) against real DBCs of the opendbc package: a
+//! simulated drive is encoded by an independent encoder (cantools, python-can, opendbc's own
+//! checksum function: `can/tests/data/encode_drive.py`) through each platform's DBC and map,
+//! into BLF, ASC or candump; itpms decodes it into the same samples (within the DBC's
+//! resolution) and `itpms replay` gives the same diagnosis as the replay of the drive's CSV
+//! with the same fields.
+//!
+//! The Python environment is made by `scripts/references.sh --env` (PyPI: cantools,
+//! python-can, opendbc).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::indexing_slicing,
+    missing_docs
+)]
+
+use std::io::BufReader;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use itpms_can::{Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader};
+use itpms_core::{Signal, VehicleSample, Wheel};
+use serde_json::Value;
+
+/// (opendbc DBC, map file, log extension).
+const PLATFORMS: [(&str, &str, &str); 4] = [
+    ("vw_mqb", "vw_mqb.toml", "blf"),
+    ("toyota_nodsu_pt_generated", "toyota_tss2.toml", "asc"),
+    ("hyundai_2015_ccan", "hyundai_kia.toml", "log"),
+    ("ford_lincoln_base_pt", "ford_cd6.toml", "blf"),
+];
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_path_buf()
+}
+
+fn python() -> PathBuf {
+    let status = Command::new("bash")
+        .arg(root().join("scripts/references.sh"))
+        .arg("--env")
+        .status()
+        .expect("bash");
+    assert!(status.success(), "scripts/references.sh --env failed");
+    root().join("target/reference-venv/bin/python")
+}
+
+fn itpms(args: &[&str]) -> String {
+    let out = Command::new(env!("CARGO_BIN_EXE_itpms"))
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "itpms {args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout).unwrap()
+}
+
+/// A drive, and each platform's log of it: (platform, log, dbc, mapped csv, resolution).
+struct Encoded {
+    map: PathBuf,
+    log: PathBuf,
+    dbc: PathBuf,
+    csv: PathBuf,
+    resolution: Value,
+}
+
+fn encode_all(name: &str, simulate: &[&str]) -> Vec<Encoded> {
+    let dir = root().join("target/platform-maps").join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let drive = dir.join("drive.csv");
+    let mut args = vec!["simulate", "--out", drive.to_str().unwrap()];
+    args.extend_from_slice(simulate);
+    itpms(&args);
+    let py = python();
+    PLATFORMS
+        .iter()
+        .map(|(dbc, map, ext)| {
+            let out = dir.join(dbc);
+            let log = dir.join(format!("{dbc}.{ext}"));
+            let map = root().join("can/maps").join(map);
+            let status = Command::new(&py)
+                .arg(root().join("can/tests/data/encode_drive.py"))
+                .args([&drive, Path::new(dbc), &map, &log, &out])
+                .status()
+                .unwrap();
+            assert!(status.success(), "encode_drive.py {dbc}");
+            let resolution = serde_json::from_str(
+                &std::fs::read_to_string(out.join("resolution.json")).unwrap(),
+            )
+            .unwrap();
+            Encoded {
+                map,
+                log,
+                dbc: out.join(format!("{dbc}.dbc")),
+                csv: out.join("mapped.csv"),
+                resolution,
+            }
+        })
+        .collect()
+}
+
+fn field(s: &VehicleSample<'_>, name: &str) -> Signal<f64> {
+    let flag = |b: Signal<bool>| b.map(|b| if b { 1.0 } else { 0.0 });
+    match name {
+        "wheel_speed_fl" => s.wheel_speed_radps[Wheel::FL],
+        "wheel_speed_fr" => s.wheel_speed_radps[Wheel::FR],
+        "wheel_speed_rl" => s.wheel_speed_radps[Wheel::RL],
+        "wheel_speed_rr" => s.wheel_speed_radps[Wheel::RR],
+        "steering_wheel_angle" => s.steering_wheel_angle_rad,
+        "yaw_rate" => s.yaw_rate_radps,
+        "accel_lat" => s.accel_lat_mps2,
+        "accel_long" => s.accel_long_mps2,
+        "vehicle_speed" => s.vehicle_speed_mps,
+        "brake_active" => flag(s.brake_active),
+        "abs_active" => flag(s.abs_active),
+        "esc_active" => flag(s.esc_active),
+        other => panic!("field {other} not compared"),
+    }
+}
+
+/// Every sample of the log against the CSV's, field by field; returns the worst difference
+/// in DBC steps.
+fn compare_samples(e: &Encoded) -> f64 {
+    let db = Database::from_file(&e.dbc).unwrap();
+    let map = SignalMap::from_file(&e.map).unwrap();
+    let mut builder = SampleBuilder::new(db, &map).unwrap();
+    let file = std::fs::File::open(&e.log).unwrap();
+    let mut frames = FrameReader::new(BufReader::new(file), None, true);
+    let mut csv =
+        SimCsvReader::new(BufReader::new(std::fs::File::open(&e.csv).unwrap()), true).unwrap();
+    let (mut n, mut worst) = (0u64, 0.0f64);
+    while let Some(frame) = frames.next_frame(|_| {}).unwrap() {
+        let Some(got) = builder.push(&frame) else {
+            continue;
+        };
+        let want = csv
+            .next_sample(|_| {})
+            .unwrap()
+            .expect("as many samples as rows");
+        for name in map.fields.keys() {
+            let step = e.resolution[name].as_f64().unwrap();
+            match (field(&got, name), field(&want, name)) {
+                (Signal::Valid(a), Signal::Valid(b)) => {
+                    // The DBC's range saturates (a wheel speed below zero when reversing).
+                    let d = (a - b).abs() / step;
+                    worst = worst.max(d);
+                    assert!(
+                        d <= 1.0 + 1e-6,
+                        "{}: {name} sample {n}: {a} vs {b} (step {step})",
+                        e.log.display()
+                    );
+                }
+                (a, b) => assert_eq!(
+                    a.is_valid(),
+                    b.is_valid(),
+                    "{name} sample {n}: {a:?} vs {b:?}"
+                ),
+            }
+        }
+        n += 1;
+    }
+    assert!(
+        csv.next_sample(|_| {}).unwrap().is_none(),
+        "the log ended early"
+    );
+    let st = builder.stats();
+    assert_eq!(
+        (st.checksum_failed, st.counter_stuck, st.ignored),
+        (0, 0, 0),
+        "{st:?}"
+    );
+    assert!(n > 1000);
+    worst
+}
+
+/// The diagnosis changes of `itpms replay --json` (time, lamp, malfunction, wheels, kind).
+fn replay(args: &[&str]) -> (Vec<Value>, Value) {
+    let mut a = vec!["replay"];
+    a.extend_from_slice(args);
+    a.push("--json");
+    let out = itpms(&a);
+    let mut lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let summary = lines.pop().unwrap()["summary"].clone();
+    let changes = lines
+        .into_iter()
+        .filter(|l| l.get("lamp").is_some())
+        .map(|l| {
+            serde_json::json!({"lamp": l["lamp"], "malfunction": l["malfunction"],
+                "wheels": l["wheels"], "kind": l["kind"], "t": l["t"]})
+        })
+        .collect();
+    (changes, summary)
+}
+
+fn same_diagnosis(e: &Encoded, t_tolerance_s: f64) -> (Value, Value) {
+    let (can_changes, can) = replay(&[
+        e.log.to_str().unwrap(),
+        "--dbc",
+        e.dbc.to_str().unwrap(),
+        "--map",
+        e.map.to_str().unwrap(),
+    ]);
+    let (csv_changes, csv) = replay(&[e.csv.to_str().unwrap()]);
+    for key in ["lamp", "wheels", "kind"] {
+        assert_eq!(
+            can[key],
+            csv[key],
+            "{}: {key}: {can} vs {csv}",
+            e.log.display()
+        );
+    }
+    assert_eq!(
+        can_changes.len(),
+        csv_changes.len(),
+        "{}: {can_changes:?} vs {csv_changes:?}",
+        e.log.display()
+    );
+    for (a, b) in can_changes.iter().zip(&csv_changes) {
+        for key in ["lamp", "malfunction", "wheels", "kind"] {
+            assert_eq!(a[key], b[key], "{}: {a} vs {b}", e.log.display());
+        }
+        let dt = (a["t"].as_f64().unwrap() - b["t"].as_f64().unwrap()).abs();
+        assert!(dt <= t_tolerance_s, "{}: {a} vs {b}", e.log.display());
+    }
+    (can, csv)
+}
+
+#[test]
+fn four_platforms_decode_a_drive_as_cantools_encoded_it() {
+    for e in encode_all(
+        "short",
+        &["--cycle", "urban", "--duration-s", "90", "--seed", "3"],
+    ) {
+        let worst = compare_samples(&e);
+        let (can, _) = same_diagnosis(&e, 0.0);
+        println!(
+            "{}: samples within {worst:.2} DBC steps; replay {can}",
+            e.log.file_name().unwrap().to_string_lossy()
+        );
+    }
+}
+
+#[test]
+#[ignore = "a 40 min drive through four platforms; cargo test --release -p itpms-cli --test platform_maps -- --include-ignored"]
+fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
+    let drives = encode_all(
+        "puncture",
+        &[
+            "--cycle",
+            "rural",
+            "--duration-s",
+            "2400",
+            "--seed",
+            "11",
+            "--fault",
+            "puncture:fl:-30%@1500s/30s",
+        ],
+    );
+    for e in drives {
+        compare_samples(&e);
+        let (can, csv) = same_diagnosis(&e, 30.0);
+        println!(
+            "{}: lamp {} at {} s naming {} ({}); the CSV replay at {} s",
+            e.log.file_name().unwrap().to_string_lossy(),
+            can["lamp"],
+            can["lamp_first_lit_s"],
+            can["wheels"],
+            can["kind"],
+            csv["lamp_first_lit_s"]
+        );
+        assert_eq!(can["lamp"], Value::Bool(true));
+        assert_eq!(can["wheels"], serde_json::json!(["FL"]));
+    }
+}

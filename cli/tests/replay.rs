@@ -1,0 +1,281 @@
+//! `itpms replay` as a validation engineer uses it: it says why (a detector's missing
+//! signal named, the detectors behind a malfunction indication, each detector's share of
+//! time), takes one drive split into several files as one, and with `--state` carries the
+//! supervisor over ignition cycles as the car does, refusing a state of another detector set.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
+
+mod common;
+
+use std::path::Path;
+
+use common::{itpms, temp};
+use serde_json::Value;
+
+fn s(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+fn run(args: &[&str]) -> Vec<Value> {
+    let out = itpms(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+fn simulate(path: &Path, args: &[&str]) {
+    let mut a = vec!["simulate", "--out", s(path)];
+    a.extend_from_slice(args);
+    let out = itpms(&a);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// The CSV with the columns whose names start with one of `drop` left out (a car without
+/// them).
+fn without(src: &Path, dst: &Path, drop: &[&str]) {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let keep: Vec<bool> = header
+        .iter()
+        .map(|h| !drop.iter().any(|d| h.starts_with(d)))
+        .collect();
+    let pick = |l: &str| -> String {
+        l.split(',')
+            .zip(&keep)
+            .filter(|(_, k)| **k)
+            .map(|(c, _)| c)
+            .collect::<Vec<_>>()
+            .join(",")
+    };
+    let mut out = pick(&header.join(","));
+    out.push('\n');
+    for l in lines {
+        out.push_str(&pick(l));
+        out.push('\n');
+    }
+    std::fs::write(dst, out).unwrap();
+}
+
+#[test]
+fn a_replay_without_yaw_rate_and_steering_names_them_and_the_detectors_behind_the_malfunction() {
+    let full = temp("why-full.csv");
+    simulate(
+        &full,
+        &["--cycle", "motorway", "--duration-s", "900", "--seed", "4"],
+    );
+    let noyaw = temp("why-noyaw.csv");
+    // No yaw rate and no steering angle (a map that cannot express VW's sign bits): no
+    // detector of the default set can work.
+    without(&full, &noyaw, &["yaw_rate", "steering_wheel_angle"]);
+    let lines = run(&["replay", s(&noyaw), "--json"]);
+    let status: Vec<&Value> = lines
+        .iter()
+        .filter(|l| l.get("detector").is_some())
+        .collect();
+    let names_yaw = status
+        .iter()
+        .filter(|l| {
+            l["status"] == "missing_signal" && l["reason"].as_str().unwrap().contains("yaw_rate")
+        })
+        .count();
+    println!("status lines: {status:?}");
+    assert!(
+        names_yaw >= 2,
+        "radius deviation and load sensitivity name the yaw rate"
+    );
+    let summary = &lines.last().unwrap()["summary"];
+    for d in summary["detectors"].as_array().unwrap() {
+        let total: f64 = [
+            "available",
+            "learning",
+            "outside_zone",
+            "missing_signal",
+            "data_gap",
+        ]
+        .iter()
+        .map(|k| d[*k].as_f64().unwrap())
+        .sum();
+        assert!((total - 1.0).abs() < 1e-6, "{d}");
+        println!("{d}");
+    }
+    let radius = summary["detectors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["detector"] == "radius-deviation")
+        .unwrap();
+    assert!(
+        radius["missing"]["yaw_rate"].as_f64().unwrap() > 0.9,
+        "{radius}"
+    );
+    let lit = lines
+        .iter()
+        .find(|l| l["malfunction"] == true)
+        .expect("the malfunction indication lights with no detector working");
+    let why = lit["why"].as_array().unwrap();
+    println!("malfunction at {} s: {why:?}", lit["t"]);
+    assert!(why.iter().any(|w| w["detector"] == "radius-deviation"
+        && w["reason"].as_str().unwrap().contains("yaw_rate")));
+    // The text output says it too.
+    let out = itpms(&["replay", s(&noyaw)]);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("radius-deviation: signal yaw_rate is not available"),
+        "{text}"
+    );
+    assert!(text.contains("-- why: "), "{text}");
+    assert!(text.contains("detector availability over"), "{text}");
+}
+
+fn changes(lines: &[Value]) -> Vec<Value> {
+    lines
+        .iter()
+        .filter(|l| l.get("lamp").is_some())
+        .map(|l| serde_json::json!([l["t"], l["lamp"], l["malfunction"], l["wheels"], l["kind"]]))
+        .collect()
+}
+
+#[test]
+fn a_drive_split_into_files_replays_as_one() {
+    let drive = temp("split-whole.log");
+    let dbc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.dbc");
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.toml");
+    simulate(
+        &drive,
+        &[
+            "--cycle",
+            "rural",
+            "--duration-s",
+            "1500",
+            "--seed",
+            "9",
+            "--format",
+            "candump",
+            "--dbc",
+            s(&dbc),
+            "--map",
+            s(&map),
+            "--fault",
+            "puncture:rr:-40%@700s/20s",
+        ],
+    );
+    let text = std::fs::read_to_string(&drive).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    let (a, b) = lines.split_at(lines.len() * 2 / 5);
+    let (pa, pb) = (temp("split-1.log"), temp("split-2.log"));
+    std::fs::write(&pa, a.join("\n") + "\n").unwrap();
+    std::fs::write(&pb, b.join("\n") + "\n").unwrap();
+    let can = ["--dbc", s(&dbc), "--map", s(&map), "--json"];
+    let whole = run(&[&["replay", s(&drive)][..], &can].concat());
+    let split = run(&[&["replay", s(&pa), s(&pb)][..], &can].concat());
+    let (w, p) = (
+        &whole.last().unwrap()["summary"],
+        &split.last().unwrap()["summary"],
+    );
+    println!("whole: {w}\nsplit: {p}");
+    assert_eq!(changes(&whole), changes(&split));
+    assert_eq!(w["samples"], p["samples"]);
+    assert_eq!(p["logs"], 2);
+    assert_eq!(w["lamp"], true);
+}
+
+/// Splits a simulated CSV at `at_s` into two drives (each with the header).
+fn split_csv(src: &Path, at_s: f64, a: &Path, b: &Path) {
+    let text = std::fs::read_to_string(src).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let (mut one, mut two) = (format!("{header}\n"), format!("{header}\n"));
+    for l in lines {
+        let t: f64 = l.split(',').next().unwrap().parse().unwrap();
+        let out = if t < at_s { &mut one } else { &mut two };
+        out.push_str(l);
+        out.push('\n');
+    }
+    std::fs::write(a, one).unwrap();
+    std::fs::write(b, two).unwrap();
+}
+
+#[test]
+fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set() {
+    // One car: its first 1500 s are one drive, the rest (a puncture at 1800 s) the next.
+    let whole = temp("state-whole.csv");
+    simulate(
+        &whole,
+        &[
+            "--cycle",
+            "rural",
+            "--duration-s",
+            "2400",
+            "--seed",
+            "12",
+            "--fault",
+            "puncture:fl:-40%@1800s/20s",
+        ],
+    );
+    let (one, two) = (temp("state-1.csv"), temp("state-2.csv"));
+    split_csv(&whole, 1500.0, &one, &two);
+    let state = temp("state");
+    // The first drive learns; the second starts learned and finds the puncture.
+    run(&["replay", s(&one), "--state", s(&state), "--json"]);
+    let resumed = run(&["replay", s(&two), "--state", s(&state), "--json"]);
+    let fresh = run(&["replay", s(&two), "--json"]);
+    let (r, f) = (
+        &resumed.last().unwrap()["summary"],
+        &fresh.last().unwrap()["summary"],
+    );
+    let from = r["resumed_from_s"].as_f64().unwrap();
+    // The second drive's timeline: its CSV times after the stored drive's end and a minute
+    // parked.
+    let puncture_s = 1800.0 + from + 60.0;
+    let lit = r["lamp_first_lit_s"].as_f64().unwrap();
+    println!(
+        "resumed from {from:.1} s: lamp at {:.1} s after the puncture naming {}; fresh replay of the second drive: lamp {} at {}",
+        lit - puncture_s,
+        r["wheels"],
+        f["lamp"],
+        f["lamp_first_lit_s"]
+    );
+    let learning = |s: &Value| -> f64 {
+        s["detectors"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d["learning"].as_f64().unwrap())
+            .sum()
+    };
+    assert!(
+        learning(r) < learning(f),
+        "restored detectors do not learn again: {} vs {}",
+        learning(r),
+        learning(f)
+    );
+    assert!(from > 1490.0, "{from}");
+    assert_eq!(r["lamp"], true, "{r}");
+    assert_eq!(r["wheels"], serde_json::json!(["fl"]));
+    assert!(
+        lit > puncture_s && lit < puncture_s + 600.0,
+        "{lit} vs the puncture at {puncture_s}"
+    );
+    // The lamp is latched over the next ignition cycle (until a reset).
+    let after = run(&["replay", s(&one), "--state", s(&state), "--json"]);
+    assert_eq!(changes(&after)[0][1], true, "{:?}", changes(&after)[0]);
+    // A state of another detector set is refused, naming why.
+    let cfg = temp("state-config.toml");
+    std::fs::write(&cfg, "[[detector]]\ntype = \"radius-deviation\"\n").unwrap();
+    let out = itpms(&["replay", s(&one), "--state", s(&state), "--config", s(&cfg)]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    println!("another set: {err}");
+    assert!(!out.status.success());
+    assert!(err.contains("--state") && err.contains("refused"), "{err}");
+}
