@@ -8,27 +8,12 @@ mod common;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use common::{itpms, temp};
+use common::{itpms, json_lines, temp};
 
 fn data(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("../can")
         .join(name)
-}
-
-/// Runs `itpms` with `args`, which must succeed, and parses each line it prints as JSON.
-fn json_lines(args: &[&str]) -> Vec<serde_json::Value> {
-    let out = itpms(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
 }
 
 fn s(p: &Path) -> &str {

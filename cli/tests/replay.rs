@@ -8,25 +8,11 @@ mod common;
 
 use std::path::Path;
 
-use common::{itpms, temp};
+use common::{itpms, json_lines as run, temp};
 use serde_json::Value;
 
 fn s(p: &Path) -> &str {
     p.to_str().unwrap()
-}
-
-fn run(args: &[&str]) -> Vec<Value> {
-    let out = itpms(args);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8(out.stdout)
-        .unwrap()
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect()
 }
 
 fn simulate(path: &Path, args: &[&str]) {

@@ -11,6 +11,21 @@ pub fn itpms(args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+/// Runs `itpms` with `args`, which must succeed, and parses each line it prints as JSON.
+pub fn json_lines(args: &[&str]) -> Vec<serde_json::Value> {
+    let out = itpms(args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// A path `name` in a temporary folder of this test process; the file (or folder) is
 /// removed when the value is dropped, so test runs leave no drives behind (some written here
 /// are a hundred megabytes; the empty folder stays, as other tests may be writing into it).
