@@ -41,6 +41,7 @@ pub use log::{
 };
 pub use map::{
     BuildStats, Condition, Crc8, FIELDS, FieldSource, MessageCheck, SampleBuilder, SignalMap,
+    field_signal,
 };
 pub use sim_csv::SimCsvReader;
 pub use synthetic::{SyntheticLog, synthetic_candump};

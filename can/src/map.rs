@@ -430,29 +430,47 @@ impl Check {
     }
 }
 
+/// The signal of the sample field `name` (one of [`FIELDS`]) in `sample`, as a number (SI;
+/// flags 0 or 1, gears as [`Gear::number`]); `None` for a name that is not a field.
+///
+/// ```
+/// use itpms_can::field_signal;
+/// use itpms_core::{Signal, VehicleSample};
+/// let s = VehicleSample { yaw_rate_radps: Signal::Valid(0.1), ..Default::default() };
+/// assert_eq!(field_signal(&s, "yaw_rate"), Some(Signal::Valid(0.1)));
+/// assert_eq!(field_signal(&s, "gps_speed"), Some(Signal::Absent));
+/// assert_eq!(field_signal(&s, "nope"), None);
+/// ```
+pub fn field_signal(sample: &VehicleSample<'_>, name: &str) -> Option<Signal<f64>> {
+    target_of(name).map(|(target, _)| target_signal(target, sample))
+}
+
 impl Field {
-    /// The field's signal in `sample`, as a number (SI; flags 0 or 1, gears as
-    /// [`Gear::number`]).
+    /// The field's signal in `sample`.
     fn signal_in(&self, sample: &VehicleSample<'_>) -> Signal<f64> {
-        let flag = |s: Signal<bool>| s.map(|b| if b { 1.0 } else { 0.0 });
-        match self.target {
-            Target::WheelSpeed(w) => sample.wheel_speed_radps[w],
-            Target::Steering => sample.steering_wheel_angle_rad,
-            Target::YawRate => sample.yaw_rate_radps,
-            Target::AccelLat => sample.accel_lat_mps2,
-            Target::AccelLong => sample.accel_long_mps2,
-            Target::VehicleSpeed => sample.vehicle_speed_mps,
-            Target::Brake => flag(sample.brake_active),
-            Target::Abs => flag(sample.abs_active),
-            Target::Esc => flag(sample.esc_active),
-            Target::Door => flag(sample.door_open),
-            Target::Gear => sample.gear.map(|g| f64::from(g.number())),
-            Target::Gps => sample.gps_speed_mps,
-            Target::Ambient => sample.ambient_temperature_k,
-            Target::ChassisAccel(w) => sample.chassis_accel_mps2[w],
-            Target::Deflection(w) => sample.suspension_deflection_m[w],
-            Target::RoadInput(w) => sample.road_input_m[w],
-        }
+        target_signal(self.target, sample)
+    }
+}
+
+fn target_signal(target: Target, sample: &VehicleSample<'_>) -> Signal<f64> {
+    let flag = |s: Signal<bool>| s.map(|b| if b { 1.0 } else { 0.0 });
+    match target {
+        Target::WheelSpeed(w) => sample.wheel_speed_radps[w],
+        Target::Steering => sample.steering_wheel_angle_rad,
+        Target::YawRate => sample.yaw_rate_radps,
+        Target::AccelLat => sample.accel_lat_mps2,
+        Target::AccelLong => sample.accel_long_mps2,
+        Target::VehicleSpeed => sample.vehicle_speed_mps,
+        Target::Brake => flag(sample.brake_active),
+        Target::Abs => flag(sample.abs_active),
+        Target::Esc => flag(sample.esc_active),
+        Target::Door => flag(sample.door_open),
+        Target::Gear => sample.gear.map(|g| f64::from(g.number())),
+        Target::Gps => sample.gps_speed_mps,
+        Target::Ambient => sample.ambient_temperature_k,
+        Target::ChassisAccel(w) => sample.chassis_accel_mps2[w],
+        Target::Deflection(w) => sample.suspension_deflection_m[w],
+        Target::RoadInput(w) => sample.road_input_m[w],
     }
 }
 

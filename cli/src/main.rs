@@ -16,6 +16,7 @@ mod fleet_eval;
 mod fleet_full;
 mod identify_cmd;
 mod magnitude;
+mod map_cmd;
 mod model_cmd;
 mod patterns;
 mod regulation_cmd;
@@ -57,6 +58,9 @@ enum Command {
     /// change of a detector's status (naming the signal it misses), and a summary with each
     /// detector's share of time available, learning, outside its zone or missing a signal.
     Replay(replay_cmd::ReplayArgs),
+    /// Signal maps: `itpms map check LOG --dbc F --map F` reports what a map gives from a
+    /// log, field by field, and what the detectors need that it does not give.
+    Map(map_cmd::MapArgs),
 }
 
 fn main() -> ExitCode {
@@ -92,6 +96,7 @@ fn main() -> ExitCode {
         Command::Identify(args) => identify_cmd::run(args),
         Command::Decode(args) => can_cmd::decode(args),
         Command::Replay(args) => replay_cmd::replay(args),
+        Command::Map(args) => map_cmd::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

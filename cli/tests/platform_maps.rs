@@ -18,8 +18,8 @@ use std::io::BufReader;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use itpms_can::{Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader};
-use itpms_core::{Signal, VehicleSample, Wheel};
+use itpms_can::{Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader, field_signal};
+use itpms_core::Signal;
 use serde_json::Value;
 
 /// (opendbc DBC, map file, log extension).
@@ -104,25 +104,6 @@ fn encode_all(name: &str, simulate: &[&str]) -> Vec<Encoded> {
         .collect()
 }
 
-fn field(s: &VehicleSample<'_>, name: &str) -> Signal<f64> {
-    let flag = |b: Signal<bool>| b.map(|b| if b { 1.0 } else { 0.0 });
-    match name {
-        "wheel_speed_fl" => s.wheel_speed_radps[Wheel::FL],
-        "wheel_speed_fr" => s.wheel_speed_radps[Wheel::FR],
-        "wheel_speed_rl" => s.wheel_speed_radps[Wheel::RL],
-        "wheel_speed_rr" => s.wheel_speed_radps[Wheel::RR],
-        "steering_wheel_angle" => s.steering_wheel_angle_rad,
-        "yaw_rate" => s.yaw_rate_radps,
-        "accel_lat" => s.accel_lat_mps2,
-        "accel_long" => s.accel_long_mps2,
-        "vehicle_speed" => s.vehicle_speed_mps,
-        "brake_active" => flag(s.brake_active),
-        "abs_active" => flag(s.abs_active),
-        "esc_active" => flag(s.esc_active),
-        other => panic!("field {other} not compared"),
-    }
-}
-
 /// Every sample of the log against the CSV's, field by field; returns the worst difference
 /// in DBC steps.
 fn compare_samples(e: &Encoded) -> f64 {
@@ -144,7 +125,10 @@ fn compare_samples(e: &Encoded) -> f64 {
             .expect("as many samples as rows");
         for name in map.fields.keys() {
             let step = e.resolution[name].as_f64().unwrap();
-            match (field(&got, name), field(&want, name)) {
+            match (
+                field_signal(&got, name).unwrap(),
+                field_signal(&want, name).unwrap(),
+            ) {
                 (Signal::Valid(a), Signal::Valid(b)) => {
                     // The DBC's range saturates (a wheel speed below zero when reversing).
                     let d = (a - b).abs() / step;
@@ -242,8 +226,12 @@ fn four_platforms_decode_a_drive_as_cantools_encoded_it() {
         let worst = compare_samples(&e);
         let (can, _) = same_diagnosis(&e, 0.0);
         println!(
-            "{}: samples within {worst:.2} DBC steps; replay {can}",
-            e.log.file_name().unwrap().to_string_lossy()
+            "{}: samples within {worst:.2} DBC steps; {} frames, lamp {}, counter drops {}, checksum drops {}",
+            e.log.file_name().unwrap().to_string_lossy(),
+            can["frames"],
+            can["lamp"],
+            can["counter_dropped_frames"],
+            can["checksum_dropped_frames"]
         );
     }
 }
@@ -277,6 +265,6 @@ fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
             csv["lamp_first_lit_s"]
         );
         assert_eq!(can["lamp"], Value::Bool(true));
-        assert_eq!(can["wheels"], serde_json::json!(["FL"]));
+        assert_eq!(can["wheels"], serde_json::json!(["fl"]));
     }
 }

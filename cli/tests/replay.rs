@@ -265,3 +265,97 @@ fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set
     assert!(!out.status.success());
     assert!(err.contains("--state") && err.contains("refused"), "{err}");
 }
+
+#[test]
+fn map_check_reports_each_field_and_what_the_detectors_miss() {
+    let dbc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.dbc");
+    let full_map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.toml");
+    let log = temp("check.log");
+    simulate(
+        &log,
+        &[
+            "--cycle",
+            "urban",
+            "--duration-s",
+            "120",
+            "--seed",
+            "2",
+            "--format",
+            "candump",
+            "--dbc",
+            s(&dbc),
+            "--map",
+            s(&full_map),
+        ],
+    );
+    // The map without the yaw rate and the steering angle, and a field whose message never
+    // comes (the drive has no road-input sensor).
+    let text = std::fs::read_to_string(&full_map).unwrap();
+    let mut map = String::new();
+    let mut skip = false;
+    for l in text.lines() {
+        if l.starts_with("[fields.") {
+            skip = l.contains("yaw_rate") || l.contains("steering_wheel_angle");
+        }
+        if !skip {
+            map.push_str(l);
+            map.push('\n');
+        }
+    }
+    let map_path = temp("check.toml");
+    std::fs::write(&map_path, map).unwrap();
+    let lines = run(&[
+        "map",
+        "check",
+        s(&log),
+        "--dbc",
+        s(&dbc),
+        "--map",
+        s(&map_path),
+        "--json",
+    ]);
+    let report = &lines[0];
+    let fields = report["fields"].as_array().unwrap();
+    assert!(fields.iter().all(|f| f["field"] != "yaw_rate"));
+    let fl = fields
+        .iter()
+        .find(|f| f["field"] == "wheel_speed_fl")
+        .unwrap();
+    println!("{fl}");
+    assert_eq!(fl["seen"], true);
+    assert!(fl["rate_hz"].as_f64().unwrap() > 50.0, "{fl}");
+    assert!(fl["max"].as_f64().unwrap() > 10.0, "{fl}");
+    assert!(fl["stale_or_invalid"].as_f64().unwrap() < 0.01, "{fl}");
+    let radius = report["detectors"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["detector"] == "radius-deviation")
+        .unwrap();
+    println!("{radius}");
+    assert!(
+        radius["not_given"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|s| s == "yaw_rate"),
+        "{radius}"
+    );
+    let text = String::from_utf8(
+        itpms(&[
+            "map",
+            "check",
+            s(&log),
+            "--dbc",
+            s(&dbc),
+            "--map",
+            s(&map_path),
+        ])
+        .stdout,
+    )
+    .unwrap();
+    assert!(
+        text.contains("radius-deviation         not given by the map: yaw_rate"),
+        "{text}"
+    );
+}
