@@ -29,6 +29,7 @@ mod decode;
 mod error;
 mod log;
 mod map;
+mod mf4;
 mod sim_csv;
 mod synthetic;
 
@@ -43,5 +44,6 @@ pub use map::{
     BuildStats, Condition, Crc8, FIELDS, FieldSource, MessageCheck, SampleBuilder, SignalMap,
     field_signal,
 };
+pub use mf4::{Mf4Reader, Mf4Stats};
 pub use sim_csv::SimCsvReader;
 pub use synthetic::{SyntheticLog, synthetic_candump};

@@ -5,6 +5,7 @@ use std::io::BufRead;
 
 use crate::blf::BlfReader;
 use crate::error::CanError;
+use crate::mf4::Mf4Reader;
 
 /// One CAN frame of a log.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,12 +60,20 @@ pub enum LogFormat {
     Asc,
     /// Vector BLF (binary logging format).
     Blf,
+    /// ASAM MDF4 bus logging (read from a file: [`FrameReader::open`]).
+    Mf4,
 }
 
 impl LogFormat {
     /// The binary format a log's first bytes say it is (`None`: text, or not known).
     pub fn detect(head: &[u8]) -> Option<Self> {
-        head.starts_with(b"LOGG").then_some(LogFormat::Blf)
+        if head.starts_with(b"LOGG") {
+            Some(LogFormat::Blf)
+        } else if head.starts_with(b"MDF ") || head.starts_with(b"UnFinMF") {
+            Some(LogFormat::Mf4)
+        } else {
+            None
+        }
     }
 
     /// The format a line of a log looks like (`None`: not recognisable).
@@ -311,11 +320,32 @@ pub struct FrameReader<R> {
     /// The text input (taken by the binary reader once recognised).
     input: Option<R>,
     blf: Option<BlfReader<R>>,
+    mf4: Option<Mf4Reader>,
     format: Option<LogFormat>,
     asc: AscState,
     line: String,
     strict: bool,
     stats: ReadStats,
+}
+
+impl FrameReader<std::io::BufReader<std::fs::File>> {
+    /// A reader of the log file `path`, whatever its format (candump, ASC, BLF, MF4: from
+    /// its first bytes).
+    pub fn open(path: &std::path::Path, strict: bool) -> Result<Self, CanError> {
+        let io = |e: std::io::Error| CanError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        let file = std::fs::File::open(path).map_err(io)?;
+        let mut input = std::io::BufReader::with_capacity(1 << 16, file);
+        let format = LogFormat::detect(input.fill_buf().map_err(io)?);
+        let mut reader = FrameReader::new(input, format, strict);
+        if format == Some(LogFormat::Mf4) {
+            reader.input = None;
+            reader.mf4 = Some(Mf4Reader::open(path)?);
+        }
+        Ok(reader)
+    }
 }
 
 impl<R: BufRead> FrameReader<R> {
@@ -325,6 +355,7 @@ impl<R: BufRead> FrameReader<R> {
         FrameReader {
             input: Some(input),
             blf: None,
+            mf4: None,
             format,
             asc: AscState::default(),
             line: String::with_capacity(256),
@@ -345,7 +376,10 @@ impl<R: BufRead> FrameReader<R> {
 
     /// Opens the binary reader when the first bytes say the log is binary.
     fn open_binary(&mut self) -> Result<(), CanError> {
-        if self.blf.is_some() || matches!(self.format, Some(LogFormat::Candump | LogFormat::Asc)) {
+        if self.blf.is_some()
+            || self.mf4.is_some()
+            || matches!(self.format, Some(LogFormat::Candump | LogFormat::Asc))
+        {
             return Ok(());
         }
         let Some(input) = self.input.as_mut() else {
@@ -363,6 +397,14 @@ impl<R: BufRead> FrameReader<R> {
         {
             self.blf = Some(BlfReader::new(input)?);
         }
+        if self.format == Some(LogFormat::Mf4) && self.mf4.is_none() {
+            return Err(CanError::Format {
+                format: "MF4",
+                offset: 0,
+                message: "an MF4 log is read from its file (FrameReader::open), not a stream"
+                    .into(),
+            });
+        }
         Ok(())
     }
 
@@ -372,6 +414,13 @@ impl<R: BufRead> FrameReader<R> {
         &mut self,
         mut on_error: impl FnMut(&CanError),
     ) -> Result<Option<Frame>, CanError> {
+        if let Some(mf4) = self.mf4.as_mut() {
+            let frame = mf4.next_frame()?;
+            let st = mf4.stats();
+            self.stats.frames = st.frames;
+            self.stats.skipped = st.error_frames;
+            return Ok(frame);
+        }
         self.open_binary()?;
         if let Some(blf) = self.blf.as_mut() {
             let frame = blf.next_frame()?;

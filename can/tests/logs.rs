@@ -9,7 +9,6 @@
     missing_docs
 )]
 
-use std::io::BufReader;
 use std::path::PathBuf;
 
 use itpms_can::{CanError, Frame, FrameReader, LogFormat};
@@ -20,11 +19,7 @@ fn data_dir() -> PathBuf {
 }
 
 fn read_all(name: &str) -> Result<(Vec<Frame>, Option<LogFormat>), CanError> {
-    let file = std::fs::File::open(data_dir().join(name)).map_err(|e| CanError::Io {
-        path: name.into(),
-        message: e.to_string(),
-    })?;
-    let mut reader = FrameReader::new(BufReader::new(file), None, true);
+    let mut reader = FrameReader::open(&data_dir().join(name), true)?;
     let mut out = Vec::new();
     while let Some(f) = reader.next_frame(|_| {})? {
         out.push(f);
@@ -67,11 +62,15 @@ fn check(name: &str, format: LogFormat) {
             "{name} frame {k}: remote"
         );
         assert_eq!(g.fd, w["fd"].as_bool().unwrap(), "{name} frame {k}: fd");
-        assert_eq!(
-            u64::from(g.channel),
-            w["channel"].as_u64().unwrap(),
-            "{name} frame {k}: channel"
-        );
+        // ASAM MDF counts bus channels from 1; python-can's MF4Writer writes its channel
+        // number (from 0) as it is.
+        let channel = w["channel"].as_u64().unwrap();
+        let channel = if format == LogFormat::Mf4 {
+            channel.saturating_sub(1)
+        } else {
+            channel
+        };
+        assert_eq!(u64::from(g.channel), channel, "{name} frame {k}: channel");
         if !g.remote {
             assert_eq!(
                 hex(g.payload()),
@@ -90,6 +89,36 @@ fn blf_of_python_can_reads_as_python_can_reads_it() {
 #[test]
 fn blf_with_version_2_headers_can_message2_and_fd64_objects() {
     check("objects_v2.blf", LogFormat::Blf);
+}
+
+#[test]
+fn mf4_of_python_can_reads_as_python_can_reads_it() {
+    // Transposed and deflated DZ blocks (python-can's default), plain DT, deflated DZ.
+    for name in [
+        "python_can.mf4",
+        "python_can_plain.mf4",
+        "python_can_deflate.mf4",
+    ] {
+        check(name, LogFormat::Mf4);
+    }
+}
+
+#[test]
+fn an_mf4_stream_is_refused_naming_why_and_a_corrupt_mf4_is_an_error() {
+    let bytes = std::fs::read(data_dir().join("python_can.mf4")).unwrap();
+    let mut reader = FrameReader::new(&bytes[..], None, false);
+    let e = reader.next_frame(|_| {}).unwrap_err();
+    assert!(e.to_string().contains("MF4"), "{e}");
+    let cut = std::env::temp_dir().join(format!("itpms-cut-{}.mf4", std::process::id()));
+    std::fs::write(&cut, &bytes[..bytes.len() / 3]).unwrap();
+    let result = FrameReader::open(&cut, false).and_then(|mut r| {
+        while r.next_frame(|_| {})?.is_some() {}
+        Ok(())
+    });
+    let _ = std::fs::remove_file(&cut);
+    let e = result.expect_err("a cut MF4 is an error");
+    println!("{e}");
+    assert!(e.to_string().contains("MF4"), "{e}");
 }
 
 #[test]

@@ -1,4 +1,4 @@
-//! `itpms decode`: CAN logs (candump, Vector ASC and BLF) through a DBC file.
+//! `itpms decode`: CAN logs (candump, Vector ASC and BLF, ASAM MDF4) through a DBC file.
 
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Write};
@@ -11,7 +11,7 @@ use serde_json::json;
 /// `itpms decode LOG --dbc FILE.dbc [--json]`.
 #[derive(Debug, Args)]
 pub struct DecodeArgs {
-    /// The log: candump (`-l` format), Vector ASC or Vector BLF.
+    /// The log: candump (`-l` format), Vector ASC, Vector BLF or ASAM MDF4.
     pub log: PathBuf,
     /// The DBC file.
     #[arg(long, value_name = "FILE.dbc")]
@@ -59,7 +59,7 @@ pub fn decode(args: DecodeArgs) -> Result<(), String> {
 
 fn decode_inner(args: DecodeArgs) -> Result<(), String> {
     let db = Database::from_file(&args.dbc).map_err(|e| e.to_string())?;
-    let mut reader = FrameReader::new(open(&args.log)?, None, args.strict);
+    let mut reader = FrameReader::open(&args.log, args.strict).map_err(|e| e.to_string())?;
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     let mut values = Vec::new();

@@ -50,7 +50,7 @@ enum Command {
     /// acceleration (batch least squares and instrumental variables), with the physical
     /// parameters it implies and the fit.
     Identify(identify_cmd::IdentifyArgs),
-    /// Decode a CAN log (candump, Vector ASC or BLF) with a DBC file: one line, or one JSON
+    /// Decode a CAN log (candump, Vector ASC or BLF, ASAM MDF4) with a DBC file: one line, or one JSON
     /// object, per frame of a message the DBC knows.
     Decode(can_cmd::DecodeArgs),
     /// Run the supervisor over a recorded drive (CAN logs with their DBC and signal map, or

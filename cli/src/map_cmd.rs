@@ -12,7 +12,7 @@ use itpms_detectors::{Config, Registry};
 use serde_json::json;
 
 use crate::availability::Availability;
-use crate::can_cmd::{open, quiet_when_closed, report, write_error};
+use crate::can_cmd::{quiet_when_closed, report, write_error};
 
 /// `itpms map ...`.
 #[derive(Debug, Args)]
@@ -33,7 +33,7 @@ pub enum MapCommand {
 /// `itpms map check LOG --dbc FILE.dbc --map FILE.toml [--config FILE] [--json]`.
 #[derive(Debug, Args)]
 pub struct CheckArgs {
-    /// The log: candump, Vector ASC or BLF.
+    /// The log: candump, Vector ASC, Vector BLF or ASAM MDF4.
     pub log: PathBuf,
     /// The DBC file.
     #[arg(long, value_name = "FILE.dbc")]
@@ -98,7 +98,7 @@ fn check(args: CheckArgs) -> Result<(), String> {
         names.len()
     ];
     let mut given = SignalSet::EMPTY;
-    let mut reader = FrameReader::new(open(&args.log)?, None, false);
+    let mut reader = FrameReader::open(&args.log, false).map_err(|e| e.to_string())?;
     let (mut first, mut last, mut samples) = (f64::NAN, f64::NAN, 0u64);
     while let Some(frame) = reader
         .next_frame(report)

@@ -22,7 +22,7 @@ use crate::can_cmd::{open, quiet_when_closed, report, write_error};
 /// [--config FILE] [--state FILE] [--json]`.
 #[derive(Debug, Args)]
 pub struct ReplayArgs {
-    /// The logs, in order: candump, Vector ASC or BLF (with --dbc and --map), or the CSV
+    /// The logs, in order: candump, Vector ASC or BLF, ASAM MDF4 (with --dbc and --map), or the CSV
     /// `itpms simulate` writes. Several logs are one drive split into files: no gap, no
     /// relearning.
     #[arg(required = true, num_args = 1..)]
@@ -62,7 +62,7 @@ pub fn replay(args: ReplayArgs) -> Result<(), String> {
 
 /// One log file being read.
 enum Source {
-    Can(FrameReader<BufReader<File>>),
+    Can(Box<FrameReader<BufReader<File>>>),
     Csv(SimCsvReader<BufReader<File>>),
 }
 
@@ -155,14 +155,15 @@ impl Drive {
             return Ok(false);
         };
         self.next += 1;
-        let input = open(path)?;
         self.current = Some(if self.builder.is_none() {
             Source::Csv(
-                SimCsvReader::new(input, self.strict)
+                SimCsvReader::new(open(path)?, self.strict)
                     .map_err(|e| format!("{}: {e}", path.display()))?,
             )
         } else {
-            Source::Can(FrameReader::new(input, None, self.strict))
+            Source::Can(Box::new(
+                FrameReader::open(path, self.strict).map_err(|e| e.to_string())?,
+            ))
         });
         self.timeline.started = false;
         Ok(true)

@@ -1,7 +1,7 @@
 //! The ready-made signal maps (`can/maps/`) against real DBCs of the opendbc package: a
 //! simulated drive is encoded by an independent encoder (cantools, python-can, opendbc's own
 //! checksum function: `can/tests/data/encode_drive.py`) through each platform's DBC and map,
-//! into BLF, ASC or candump; itpms decodes it into the same samples (within the DBC's
+//! into BLF, ASC, candump or MF4; itpms decodes it into the same samples (within the DBC's
 //! resolution) and `itpms replay` gives the same diagnosis as the replay of the drive's CSV
 //! with the same fields.
 //!
@@ -27,7 +27,7 @@ const PLATFORMS: [(&str, &str, &str); 4] = [
     ("vw_mqb", "vw_mqb.toml", "blf"),
     ("toyota_nodsu_pt_generated", "toyota_tss2.toml", "asc"),
     ("hyundai_2015_ccan", "hyundai_kia.toml", "log"),
-    ("ford_lincoln_base_pt", "ford_cd6.toml", "blf"),
+    ("ford_lincoln_base_pt", "ford_cd6.toml", "mf4"),
 ];
 
 fn root() -> PathBuf {
@@ -110,8 +110,7 @@ fn compare_samples(e: &Encoded) -> f64 {
     let db = Database::from_file(&e.dbc).unwrap();
     let map = SignalMap::from_file(&e.map).unwrap();
     let mut builder = SampleBuilder::new(db, &map).unwrap();
-    let file = std::fs::File::open(&e.log).unwrap();
-    let mut frames = FrameReader::new(BufReader::new(file), None, true);
+    let mut frames = FrameReader::open(&e.log, true).unwrap();
     let mut csv =
         SimCsvReader::new(BufReader::new(std::fs::File::open(&e.csv).unwrap()), true).unwrap();
     let (mut n, mut worst) = (0u64, 0.0f64);

@@ -5,7 +5,9 @@ tools read back from them.
   are split across containers): classical, extended, remote, CAN FD and error frames;
 - logs/objects_v2.blf: written here object by object: header version 2 with nanosecond
   stamps, CAN_MESSAGE2 and CAN_FD_MESSAGE_64 objects, a marker, an uncompressed container;
-- logs/python_can.mf4: python-can's MF4Writer (asammdf), the same frames as the BLF;
+- logs/python_can.mf4, python_can_plain.mf4, python_can_deflate.mf4: python-can's
+  MF4Writer (asammdf), the same frames as the BLF, with its default compression
+  (transposed and deflated DZ blocks), none (DT) and deflate (DZ);
 - logs/expected.json: for each file, the frames python-can's own readers give back:
   {"t", "id", "extended", "remote", "fd", "channel", "data": hex}, error frames left out.
 
@@ -141,9 +143,9 @@ def write_objects_v2_blf(path, msgs):
         f.write(body)
 
 
-def write_mf4(path, msgs):
+def write_mf4(path, msgs, **kwargs):
     from can.io.mf4 import MF4Writer
-    with MF4Writer(path) as w:
+    with MF4Writer(path, **kwargs) as w:
         for m in msgs:
             w.on_message_received(m)
 
@@ -158,13 +160,12 @@ def main():
     write_objects_v2_blf(v2, msgs)
     expected["objects_v2.blf"] = read_back(BLFReader(v2))
     assert len(expected["objects_v2.blf"]) == len(expected["python_can.blf"])
-    mf4 = os.path.join(OUT, "python_can.mf4")
-    try:
-        write_mf4(mf4, msgs)
-        from can.io.mf4 import MF4Reader
-        expected["python_can.mf4"] = read_back(MF4Reader(mf4))
-    except ImportError as e:
-        print(f"no MF4 ({e}); install asammdf")
+    from can.io.mf4 import MF4Reader
+    for name, level in [("python_can.mf4", 2), ("python_can_plain.mf4", 0),
+                        ("python_can_deflate.mf4", 1)]:
+        mf4 = os.path.join(OUT, name)
+        write_mf4(mf4, msgs, compression_level=level)
+        expected[name] = read_back(MF4Reader(mf4))
     with open(os.path.join(OUT, "expected.json"), "w") as f:
         json.dump(expected, f, indent=0)
     for name, fr in expected.items():
