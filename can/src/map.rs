@@ -49,6 +49,14 @@ pub struct FieldSource {
     /// ones).
     #[serde(default)]
     pub invalid_raw: Vec<u64>,
+    /// Wheel pulse counters (`wheel_pulses_*`): the sensor wheel's teeth (pulses per
+    /// revolution).
+    #[serde(default)]
+    pub teeth: Option<f64>,
+    /// Wheel pulse counters: the count after which the counter wraps to 0 (default: two to
+    /// the signal's length).
+    #[serde(default)]
+    pub modulus: Option<u64>,
     /// Whether a value outside the DBC's `[min|max]` is invalid (default true; false for
     /// DBCs whose ranges are wrong, such as opendbc's Toyota `KINEMATICS`).
     #[serde(default = "yes")]
@@ -198,6 +206,7 @@ enum Quantity {
     Length,
     Flag,
     Gear,
+    Pulses,
 }
 
 /// Where a field goes in the sample.
@@ -219,10 +228,11 @@ enum Target {
     ChassisAccel(Wheel),
     Deflection(Wheel),
     RoadInput(Wheel),
+    WheelAngle(Wheel),
 }
 
 /// The field names a map may use, with what they measure.
-pub const FIELDS: [&str; 28] = [
+pub const FIELDS: [&str; 32] = [
     "wheel_speed_fl",
     "wheel_speed_fr",
     "wheel_speed_rl",
@@ -251,6 +261,10 @@ pub const FIELDS: [&str; 28] = [
     "road_input_fr",
     "road_input_rl",
     "road_input_rr",
+    "wheel_pulses_fl",
+    "wheel_pulses_fr",
+    "wheel_pulses_rl",
+    "wheel_pulses_rr",
 ];
 
 fn target_of(name: &str) -> Option<(Target, Quantity)> {
@@ -272,6 +286,9 @@ fn target_of(name: &str) -> Option<(Target, Quantity)> {
     }
     if let Some(w) = name.strip_prefix("road_input_").and_then(wheel) {
         return Some((Target::RoadInput(w), Quantity::Length));
+    }
+    if let Some(w) = name.strip_prefix("wheel_pulses_").and_then(wheel) {
+        return Some((Target::WheelAngle(w), Quantity::Pulses));
     }
     Some(match name {
         "steering_wheel_angle" => (Target::Steering, Quantity::Angle),
@@ -351,7 +368,7 @@ fn to_si(quantity: Quantity, unit: &str, radius: Option<f64>) -> Option<(f64, f6
             _ => return None,
         },
         // Flags and gears are read as numbers whatever the DBC calls their unit.
-        Quantity::Flag | Quantity::Gear => (1.0, 0.0),
+        Quantity::Flag | Quantity::Gear | Quantity::Pulses => (1.0, 0.0),
     })
 }
 
@@ -371,6 +388,53 @@ struct Field {
     /// Valid only while this signal has this raw value.
     valid_if: Option<(usize, u64)>,
     invalid_raw: Vec<u64>,
+    /// A wheel pulse counter: (radians per count, the counter's modulus).
+    pulses: Option<(f64, u64)>,
+}
+
+/// A wheel pulse counter's state: its last raw count, when it came, and the rotation
+/// counted so far.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PulseCount {
+    raw: u64,
+    time_s: f64,
+    angle_rad: f64,
+}
+
+impl PulseCount {
+    /// Takes a new raw count at `t`; returns the rotation so far and whether it is
+    /// continuous (false after a gap longer than `timeout_s`, over which wraps may have been
+    /// missed: the count goes on from the new value).
+    fn update(
+        state: &mut Option<PulseCount>,
+        raw: u64,
+        t: f64,
+        (rad_per_count, modulus): (f64, u64),
+        timeout_s: f64,
+    ) -> (f64, bool) {
+        match state {
+            Some(p) if t - p.time_s <= timeout_s => {
+                let step = (raw + modulus - p.raw % modulus) % modulus;
+                p.angle_rad += step as f64 * rad_per_count;
+                p.raw = raw;
+                p.time_s = t;
+                (p.angle_rad, true)
+            }
+            Some(p) => {
+                p.raw = raw;
+                p.time_s = t;
+                (p.angle_rad, false)
+            }
+            None => {
+                *state = Some(PulseCount {
+                    raw,
+                    time_s: t,
+                    angle_rad: 0.0,
+                });
+                (0.0, true)
+            }
+        }
+    }
 }
 
 /// A message's compiled end-to-end check.
@@ -471,6 +535,7 @@ fn target_signal(target: Target, sample: &VehicleSample<'_>) -> Signal<f64> {
         Target::ChassisAccel(w) => sample.chassis_accel_mps2[w],
         Target::Deflection(w) => sample.suspension_deflection_m[w],
         Target::RoadInput(w) => sample.road_input_m[w],
+        Target::WheelAngle(w) => sample.wheel_angle_rad[w],
     }
 }
 
@@ -514,6 +579,8 @@ pub struct SampleBuilder {
     routes: HashMap<usize, Vec<usize>>,
     /// Message index -> its end-to-end check.
     checks: HashMap<usize, Check>,
+    /// Each field's pulse count (pulse counter fields only).
+    pulse_counts: Vec<Option<PulseCount>>,
     tick: usize,
     t0: Option<f64>,
     stats: BuildStats,
@@ -621,8 +688,24 @@ impl SampleBuilder {
                 .as_ref()
                 .map(|g| Ok::<_, CanError>((signal_index(m, name, g)?, src.sign_negative)))
                 .transpose()?;
+            let pulses = if quantity == Quantity::Pulses {
+                let teeth = src
+                    .teeth
+                    .filter(|t| t.is_finite() && *t > 0.0)
+                    .ok_or_else(|| {
+                        err("a pulse counter needs `teeth` (pulses per revolution)".into())
+                    })?;
+                let modulus = src.modulus.unwrap_or(1u64 << s.size.min(63));
+                if modulus < 2 {
+                    return Err(err(format!("modulus {modulus} must be at least 2")));
+                }
+                Some((2.0 * std::f64::consts::PI / teeth, modulus))
+            } else {
+                None
+            };
             routes.entry(mi).or_default().push(fields.len());
             fields.push(Field {
+                pulses,
                 target,
                 quantity,
                 signal: si,
@@ -674,6 +757,7 @@ impl SampleBuilder {
         Ok(SampleBuilder {
             checks,
             latest: vec![None; fields.len()],
+            pulse_counts: vec![None; fields.len()],
             db,
             fields,
             routes,
@@ -773,7 +857,19 @@ impl SampleBuilder {
                     if !m.present(f.signal, data) {
                         continue;
                     }
-                    let (value, valid) = read_field(f, m, data, &mut self.stats);
+                    let (mut value, mut valid) = read_field(f, m, data, &mut self.stats);
+                    if let (Some(pulses), Some(count)) = (f.pulses, self.pulse_counts.get_mut(fi)) {
+                        if valid {
+                            let raw = m
+                                .signals
+                                .get(f.signal)
+                                .and_then(|s| s.raw(data))
+                                .unwrap_or(0);
+                            (value, valid) = PulseCount::update(count, raw, t, pulses, f.timeout_s);
+                        } else if let Some(c) = count {
+                            value = c.angle_rad;
+                        }
+                    }
                     *slot = Some(Latest {
                         value,
                         time_s: t,
@@ -836,6 +932,7 @@ impl SampleBuilder {
                 Target::ChassisAccel(w) => s.chassis_accel_mps2[w] = value,
                 Target::Deflection(w) => s.suspension_deflection_m[w] = value,
                 Target::RoadInput(w) => s.road_input_m[w] = value,
+                Target::WheelAngle(w) => s.wheel_angle_rad[w] = value,
             }
         }
         s
@@ -854,7 +951,24 @@ fn write_field(f: &Field, m: &MessageDef, value: Option<f64>, data: &mut [u8]) {
     };
     // The other raw value of a one-bit flag (for wider ones, 0 or 1).
     let other = |v: u64| u64::from(v == 0);
+    let value = match (value, f.pulses) {
+        // A rotation as the counter's raw count.
+        (Some(v), Some((rad_per_count, modulus))) => {
+            let count = (v / rad_per_count).floor().rem_euclid(modulus as f64);
+            Some(count * s.factor + s.offset)
+        }
+        (v, _) => v,
+    };
     match value {
+        Some(v) if f.pulses.is_some() => {
+            s.insert(data, s.raw_of(v));
+            if let Some((i, v)) = f.invalid_if {
+                set(i, other(v), data);
+            }
+            if let Some((i, v)) = f.valid_if {
+                set(i, v, data);
+            }
+        }
         Some(v) => {
             let phys = (v - f.offset) / f.factor;
             let phys = match f.sign {

@@ -351,3 +351,71 @@ fn encoded_frames_carry_sign_qualifier_counter_and_checksum() {
     let st = dec.stats();
     assert_eq!((st.counter_stuck, st.checksum_failed), (0, 0));
 }
+
+#[test]
+fn wheel_pulse_counters_unwrap_and_mark_a_gap_too_long_to_unwrap() {
+    let db = Database::parse(
+        r#"
+BO_ 278 ESP_10: 8 XXX
+ SG_ ESP_Wegimpuls_VL : 16|10@1+ (1,0) [0|1000] "" XXX
+BO_ 178 ESP_19: 8 XXX
+ SG_ ESP_HL_Radgeschw_02 : 0|16@1+ (0.0075,0) [0|491.49] "km/h" XXX
+"#,
+    )
+    .unwrap();
+    let map = SignalMap::parse(
+        r#"
+tick = "ESP_19"
+rolling_radius_m = 0.3
+[fields.wheel_pulses_fl]
+message = "ESP_10"
+signal = "ESP_Wegimpuls_VL"
+teeth = 48
+modulus = 1001
+[fields.wheel_speed_rl]
+message = "ESP_19"
+signal = "ESP_HL_Radgeschw_02"
+"#,
+    )
+    .unwrap();
+    let mut b = SampleBuilder::new(db, &map).unwrap();
+    let pulses = |t: f64, count: u16| {
+        let mut f = Frame {
+            time_s: t,
+            id: 278,
+            len: 8,
+            ..Frame::default()
+        };
+        f.data[2] = count as u8;
+        f.data[3] = (count >> 8) as u8 & 0x03;
+        f
+    };
+    let tooth = 2.0 * std::f64::consts::PI / 48.0;
+    let angle = |b: &mut SampleBuilder, t: f64| tick(b, t).wheel_angle_rad[Wheel::FL];
+    // 990, then 30 teeth on (wrapping at 1001), then a lost frame and 30 more.
+    b.push(&pulses(0.0, 990));
+    assert_eq!(angle(&mut b, 0.001), Signal::Valid(0.0));
+    b.push(&pulses(0.02, 19));
+    let a = angle(&mut b, 0.021).get().unwrap();
+    assert!((a - 30.0 * tooth).abs() < 1e-9, "{a}");
+    b.push(&pulses(0.06, 49));
+    let a = angle(&mut b, 0.061).get().unwrap();
+    assert!((a - 60.0 * tooth).abs() < 1e-9, "{a}");
+    // 2 s without a frame (longer than the 100 ms timeout): the tick after is invalid, the
+    // count goes on from the new value.
+    b.push(&pulses(2.06, 500));
+    assert_eq!(angle(&mut b, 2.061), Signal::Invalid);
+    b.push(&pulses(2.08, 510));
+    let a = angle(&mut b, 2.081).get().unwrap();
+    assert!((a - 70.0 * tooth).abs() < 1e-9, "{a}");
+    // A map without the teeth is refused, naming the field.
+    let e = SignalMap::parse(
+        "tick = \"ESP_19\"\n[fields.wheel_pulses_fl]\nmessage = \"ESP_10\"\nsignal = \"ESP_Wegimpuls_VL\"\n",
+    )
+    .and_then(|m| SampleBuilder::new(b.database().clone(), &m))
+    .unwrap_err();
+    assert!(
+        e.to_string().contains("wheel_pulses_fl") && e.to_string().contains("teeth"),
+        "{e}"
+    );
+}

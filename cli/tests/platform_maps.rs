@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use itpms_can::{Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader, field_signal};
-use itpms_core::Signal;
+use itpms_core::{Signal, Wheel};
 use serde_json::Value;
 
 /// (opendbc DBC, map file, log extension).
@@ -114,6 +114,11 @@ fn compare_samples(e: &Encoded) -> f64 {
     let mut csv =
         SimCsvReader::new(BufReader::new(std::fs::File::open(&e.csv).unwrap()), true).unwrap();
     let (mut n, mut worst) = (0u64, 0.0f64);
+    // Each wheel's rotation integrated from the CSV's wheel speeds (trapezoids), now and a
+    // tick ago: what a pulse counter counts.
+    let mut angle = [0.0f64; 4];
+    let mut before;
+    let mut last: Option<(f64, [f64; 4])> = None;
     while let Some(frame) = frames.next_frame(|_| {}).unwrap() {
         let Some(got) = builder.push(&frame) else {
             continue;
@@ -122,14 +127,37 @@ fn compare_samples(e: &Encoded) -> f64 {
             .next_sample(|_| {})
             .unwrap()
             .expect("as many samples as rows");
+        let omega = Wheel::ALL.map(|w| want.wheel_speed_radps[w].get().unwrap_or(0.0));
+        before = angle;
+        if let Some((t, prev)) = last {
+            for k in 0..4 {
+                angle[k] += 0.5 * (omega[k] + prev[k]) * (want.time_s - t);
+            }
+        }
+        last = Some((want.time_s, omega));
         for name in map.fields.keys() {
             let step = e.resolution[name].as_f64().unwrap();
+            if let Some(w) = name.strip_prefix("wheel_pulses_") {
+                let k = Wheel::ALL.iter().position(|x| x.to_string() == w).unwrap();
+                let got = field_signal(&got, name)
+                    .unwrap()
+                    .get()
+                    .expect("pulses valid");
+                // Within a tooth of the rotation now, or a tick ago (its frame was lost).
+                let d = (got - angle[k]).abs().min((got - before[k]).abs()) / step;
+                worst = worst.max(d);
+                assert!(
+                    d <= 1.0 + 1e-6,
+                    "{name} sample {n}: {got} vs {} (tooth {step})",
+                    angle[k]
+                );
+                continue;
+            }
             match (
                 field_signal(&got, name).unwrap(),
                 field_signal(&want, name).unwrap(),
             ) {
                 (Signal::Valid(a), Signal::Valid(b)) => {
-                    // The DBC's range saturates (a wheel speed below zero when reversing).
                     let d = (a - b).abs() / step;
                     worst = worst.max(d);
                     assert!(

@@ -141,6 +141,12 @@ pub struct VehicleSample<'a> {
     /// Road input: the road height under each wheel, m, where a road-preview sensor or a
     /// test rig provides it.
     pub road_input_m: PerWheel<Signal<f64>>,
+    /// Each wheel's rotation counted by its ABS pulse counter since the counting began
+    /// (unwrapped; one tooth's resolution, none of the speed signal's quantisation), rad,
+    /// where the bus carries the counters (VW's `ESP_Wegimpuls_*`). Invalid on the tick
+    /// after frames were lost for longer than the counter can be unwrapped over; the count
+    /// then goes on from where it is, so differences must not span an invalid tick.
+    pub wheel_angle_rad: PerWheel<Signal<f64>>,
     /// High-rate wheel-speed blocks, rad/s.
     pub wheel_speed_high_rate: PerWheel<Option<Block<'a>>>,
     /// Tooth-edge times of the wheel-speed sensors.
@@ -195,6 +201,7 @@ impl VehicleSample<'_> {
             SignalId::SuspensionDeflection,
         );
         add(all_finite(&self.road_input_m), SignalId::RoadInput);
+        add(all_finite(&self.wheel_angle_rad), SignalId::WheelAngle);
         add(
             self.wheel_speed_high_rate
                 .iter()

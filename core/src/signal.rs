@@ -132,11 +132,13 @@ pub enum SignalId {
     Door,
     /// High-rate road-input blocks (road-preview sensor or test rig).
     HighRateRoadInput,
+    /// The wheels' rotation counted by their ABS pulse counters.
+    WheelAngle,
 }
 
 impl SignalId {
     /// Every signal identifier.
-    pub const ALL: [SignalId; 19] = [
+    pub const ALL: [SignalId; 20] = [
         SignalId::WheelSpeed,
         SignalId::SteeringWheelAngle,
         SignalId::YawRate,
@@ -156,6 +158,7 @@ impl SignalId {
         SignalId::HighRateChassisAccel,
         SignalId::Door,
         SignalId::HighRateRoadInput,
+        SignalId::WheelAngle,
     ];
 
     /// The snake-case name used in files and messages.
@@ -180,6 +183,7 @@ impl SignalId {
             SignalId::HighRateChassisAccel => "high_rate_chassis_accel",
             SignalId::Door => "door",
             SignalId::HighRateRoadInput => "high_rate_road_input",
+            SignalId::WheelAngle => "wheel_angle",
         }
     }
 }

@@ -1195,6 +1195,8 @@ impl Simulator {
         let sample = VehicleSample {
             time_s: now + shift,
             wheel_speed_radps: wheel_speed,
+            // The simulated bus carries no pulse counters.
+            wheel_angle_rad: PerWheel::splat(Signal::Absent),
             steering_wheel_angle_rad,
             yaw_rate_radps,
             accel_lat_mps2,

@@ -122,6 +122,10 @@ def main():
     resolution = {}
     for name, src in fields.items():
         sig = db.get_message_by_name(src["message"]).get_signal_by_name(src["signal"])
+        if name.startswith("wheel_pulses_"):
+            # One tooth.
+            resolution[name] = 2 * math.pi / src["teeth"]
+            continue
         a, _ = si_per_unit(name, src.get("unit", sig.unit or ""), radius)
         resolution[name] = abs(sig.scale) * a * abs(src.get("scale", 1.0))
 
@@ -131,7 +135,13 @@ def main():
     frames = 0
     with open(drive) as f_in, open(os.path.join(out_dir, "mapped.csv"), "w", newline="") as f_out:
         reader = csv.DictReader(f_in)
-        mapped_columns = {CSV_COLUMN[n] for n in fields}
+        mapped_columns = {CSV_COLUMN[n] for n in fields if n in CSV_COLUMN}
+        # Wheel pulse counters: each wheel's rotation, integrated here from the drive's wheel
+        # speeds (trapezoids), as the counter's count; every 97th frame of their message is
+        # lost on the way, as on a real bus.
+        angle = {}
+        last = None
+        sent = {}
         # The replay's reference: the mapped fields only (a column left out is a signal the
         # car does not have), with the time and the truth.
         kept = [c for c in reader.fieldnames
@@ -140,7 +150,16 @@ def main():
         out.writeheader()
         for row in reader:
             out.writerow(row)
-            t = start + float(row["time_s"])
+            t_drive = float(row["time_s"])
+            t = start + t_drive
+            for name in fields:
+                if name.startswith("wheel_pulses_"):
+                    w = name[len("wheel_pulses_"):]
+                    omega = float(row[f"wheel_speed_{w}_radps"] or 0.0)
+                    prev_omega, prev_t = last[w] if last else (omega, t_drive)
+                    angle[w] = angle.get(w, 0.0) + 0.5 * (omega + prev_omega) * (t_drive - prev_t)
+            last = {w: (float(row[f"wheel_speed_{w}_radps"] or 0.0), t_drive)
+                    for w in ("fl", "fr", "rl", "rr")}
             for mname in order:
                 m = db.get_message_by_name(mname)
                 values = {}
@@ -151,6 +170,13 @@ def main():
                 for name in by_message[mname]:
                     src = fields[name]
                     sig = m.get_signal_by_name(src["signal"])
+                    if name.startswith("wheel_pulses_"):
+                        a = angle[name[len("wheel_pulses_"):]]
+                        count = math.floor(a * src["teeth"] / (2 * math.pi))
+                        values[src["signal"]] = count % src.get("modulus", 1 << sig.length)
+                        if "invalid_if" in src:
+                            values[src["invalid_if"]["signal"]] = 1 - min(1, src["invalid_if"].get("value", 1))
+                        continue
                     cell = row[CSV_COLUMN[name]]
                     a, b = si_per_unit(name, src.get("unit", sig.unit or ""), radius)
                     scale = src.get("scale", 1.0)
@@ -188,6 +214,10 @@ def main():
                 if check and "counter" in check:
                     size = m.get_signal_by_name(check["counter"]).length
                     counters[mname] = (counters[mname] + 1) % (1 << size)
+                if any(n.startswith("wheel_pulses_") for n in by_message[mname]):
+                    sent[mname] = sent.get(mname, 0) + 1
+                    if sent[mname] % 97 == 0:
+                        continue
                 writer.on_message_received(can.Message(
                     timestamp=t, arbitration_id=m.frame_id, is_extended_id=m.is_extended_frame,
                     data=bytes(data), channel=0))
