@@ -51,22 +51,38 @@ pub struct Mf4Reader {
 }
 
 impl Mf4Reader {
-    /// Opens `path` and starts reading it; an error if it cannot be opened.
+    /// Opens `path` and starts reading it (the blocks it needs, as it needs them); an error
+    /// if it cannot be opened.
     pub fn open(path: &Path) -> Result<Self, CanError> {
         let file = std::fs::File::open(path).map_err(|e| CanError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
+        Self::start(&path.display().to_string(), move || {
+            let source = read_seek_source(file).map_err(mdf_error)?;
+            Mf4File::from_source(Arc::new(source)).map_err(mdf_error)
+        })
+    }
+
+    /// Reads an MF4 file held in memory.
+    pub fn from_bytes(bytes: Vec<u8>) -> Result<Self, CanError> {
+        Self::start("MF4 bytes", move || Mf4File::from_bytes(bytes).map_err(mdf_error))
+    }
+
+    fn start(
+        what: &str,
+        open: impl FnOnce() -> Result<Mf4File, CanError> + Send + 'static,
+    ) -> Result<Self, CanError> {
         let (tx, rx) = sync_channel(IN_FLIGHT);
         std::thread::Builder::new()
             .name("itpms-mf4".into())
             .spawn(move || {
-                if let Err(e) = read_file(file, &tx) {
+                if let Err(e) = open().and_then(|mdf| read_file(&mdf, &tx)) {
                     let _ = tx.send(Message::Failed(e));
                 }
             })
             .map_err(|e| CanError::Io {
-                path: path.display().to_string(),
+                path: what.to_string(),
                 message: format!("starting the MF4 reader: {e}"),
             })?;
         Ok(Mf4Reader {
@@ -214,9 +230,7 @@ fn column<'g>(group: &'g ChannelGroup, prefix: &str, name: &str) -> Option<&'g C
 }
 
 /// Reads every frame group of the file, merged by time, into `tx`.
-fn read_file(file: std::fs::File, tx: &SyncSender<Message>) -> Result<(), CanError> {
-    let source = read_seek_source(file).map_err(mdf_error)?;
-    let mdf = Mf4File::from_source(Arc::new(source)).map_err(mdf_error)?;
+fn read_file(mdf: &Mf4File, tx: &SyncSender<Message>) -> Result<(), CanError> {
     let start_s = mdf.start_time().as_unix_seconds();
     let mut streams = Vec::new();
     let mut errors = 0u64;
