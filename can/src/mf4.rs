@@ -66,7 +66,9 @@ impl Mf4Reader {
 
     /// Reads an MF4 file held in memory.
     pub fn from_bytes(bytes: Vec<u8>) -> Result<Self, CanError> {
-        Self::start("MF4 bytes", move || Mf4File::from_bytes(bytes).map_err(mdf_error))
+        Self::start("MF4 bytes", move || {
+            Mf4File::from_bytes(bytes).map_err(mdf_error)
+        })
     }
 
     fn start(
