@@ -1,6 +1,7 @@
 //! The binary log readers against what independent tools wrote and read back: python-can's
-//! BLFWriter and MF4Writer, and a BLF written object by object (header version 2,
-//! CAN_MESSAGE2, CAN_FD_MESSAGE_64, a marker, compressed and uncompressed containers);
+//! BLFWriter and MF4Writer, a BLF written object by object (header version 2,
+//! CAN_MESSAGE2, CAN_FD_MESSAGE_64, a marker, compressed and uncompressed containers) and
+//! unsorted MDF4 files written block by block (read back by asammdf);
 //! the expected frames are python-can's readers' output (tests/data/make_logs.py).
 #![allow(
     clippy::unwrap_used,
@@ -99,6 +100,14 @@ fn mf4_of_python_can_reads_as_python_can_reads_it() {
         "python_can_plain.mf4",
         "python_can_deflate.mf4",
     ] {
+        check(name, LogFormat::Mf4);
+    }
+}
+
+#[test]
+fn unsorted_mf4_data_groups_read_as_asammdf_reads_them() {
+    // Data and remote frames as two channel groups in one record stream, DT and DZ.
+    for name in ["unsorted.mf4", "unsorted_dz.mf4"] {
         check(name, LogFormat::Mf4);
     }
 }

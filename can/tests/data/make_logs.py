@@ -8,6 +8,10 @@ tools read back from them.
 - logs/python_can.mf4, python_can_plain.mf4, python_can_deflate.mf4: python-can's
   MF4Writer (asammdf), the same frames as the BLF, with its default compression
   (transposed and deflated DZ blocks), none (DT) and deflate (DZ);
+- logs/unsorted.mf4, unsorted_dz.mf4: written here block by block, an unsorted data group
+  (data and remote frames as two channel groups in one record stream, each record behind
+  its record identifier), as a plain DT block and as a deflated DZ block; read back with
+  asammdf to check that they are MDF 4.10 as asammdf reads it;
 - logs/expected.json: for each file, the frames python-can's own readers give back:
   {"t", "id", "extended", "remote", "fd", "channel", "data": hex}, error frames left out.
 
@@ -143,6 +147,101 @@ def write_objects_v2_blf(path, msgs):
         f.write(body)
 
 
+# --- an unsorted MDF4 written block by block -----------------------------------------------
+
+def block(kind, links, data):
+    """An MDF4 block: ##XX, reserved, length, link count, links, data (padded to 8)."""
+    data = data + b"\x00" * (-len(data) % 8)
+    return (b"##" + kind + b"\x00" * 4 + struct.pack("<QQ", 24 + 8 * len(links) + len(data), len(links))
+            + b"".join(struct.pack("<Q", l) for l in links) + data)
+
+
+class Mdf:
+    """Blocks laid out one after another; links are byte offsets."""
+
+    def __init__(self):
+        self.out = bytearray(64)  # the ID block, written at the end
+
+    def add(self, kind, links, data):
+        at = len(self.out)
+        self.out += block(kind, links, data)
+        return at
+
+    def patch_link(self, at, index, value):
+        struct.pack_into("<Q", self.out, at + 24 + 8 * index, value)
+
+
+def write_unsorted_mf4(path, msgs, compress):
+    f = Mdf()
+    start_ns = int(round(msgs[0].timestamp - 0.5, 3) * 1e9)
+    hd = f.add(b"HD", [0] * 6, struct.pack("<QhhBBBxdd", start_ns, 0, 0, 0, 0, 0, 0.0, 0.0))
+
+    def text(s):
+        return f.add(b"TX", [], s.encode() + b"\x00")
+
+    def channels(prefix, fields):
+        """A CN chain: (name, cn_type, sync, data_type, byte_offset, bit_count)."""
+        first = 0
+        for name, cn_type, sync, dtype, offset, bits in reversed(fields):
+            full = name if cn_type == 2 else f"{prefix}.{name}"
+            tx = text(full)
+            data = struct.pack("<BBBBIIIIBBHdddddd", cn_type, sync, dtype, 0, offset, bits, 0, 0,
+                               0, 0, 0, 0, 0, 0, 0, 0, 0)
+            first = f.add(b"CN", [first, 0, tx, 0, 0, 0, 0, 0], data)
+        return first
+
+    # Data frames: record id 1; t, BusChannel, ID, IDE, DLC, DataLength, EDL, DataBytes[64].
+    data_fields = [("t", 2, 1, 4, 0, 64), ("BusChannel", 0, 0, 0, 8, 8), ("ID", 0, 0, 0, 9, 32),
+                   ("IDE", 0, 0, 0, 13, 8), ("DLC", 0, 0, 0, 14, 8), ("DataLength", 0, 0, 0, 15, 8),
+                   ("EDL", 0, 0, 0, 16, 8), ("DataBytes", 0, 0, 10, 17, 512)]
+    remote_fields = data_fields[:6]
+    records, counts = bytearray(), {1: 0, 2: 0}
+    expected = []
+    for m in msgs:
+        if m.is_error_frame:
+            continue
+        t = m.timestamp - start_ns / 1e9
+        ide = int(m.is_extended_id)
+        if m.is_remote_frame:
+            records += struct.pack("<BdBIBBB", 2, t, int(m.channel) + 1, m.arbitration_id, ide,
+                                   m.dlc, m.dlc)
+            counts[2] += 1
+        else:
+            data = bytes(m.data)
+            records += struct.pack("<BdBIBBBB", 1, t, int(m.channel) + 1, m.arbitration_id, ide,
+                                   can.util.len2dlc(len(data)), len(data), int(m.is_fd)) + data.ljust(64, b"\x00")
+            counts[1] += 1
+        expected.append({"t": start_ns / 1e9 + t, "id": m.arbitration_id,
+                         "extended": m.is_extended_id, "remote": m.is_remote_frame,
+                         "fd": m.is_fd, "channel": int(m.channel) + 1,
+                         "data": "" if m.is_remote_frame else bytes(m.data).hex()})
+    cn_data = channels("CAN_DataFrame", data_fields)
+    cn_remote = channels("CAN_RemoteFrame", remote_fields)
+    cg_remote = f.add(b"CG", [0, cn_remote, text("CAN_RemoteFrame"), 0, 0, 0],
+                      struct.pack("<QQHH4xII", 2, counts[2], 0, 0, 16, 0))
+    cg_data = f.add(b"CG", [cg_remote, cn_data, text("CAN_DataFrame"), 0, 0, 0],
+                    struct.pack("<QQHH4xII", 1, counts[1], 0, 0, 81, 0))
+    raw = bytes(records)
+    if compress:
+        z = zlib.compress(raw)
+        dt = f.add(b"DZ", [], b"DT" + struct.pack("<BxIQQ", 0, 0, len(raw), len(z)) + z)
+    else:
+        dt = f.add(b"DT", [], raw)
+    dg = f.add(b"DG", [0, cg_data, dt, 0], struct.pack("<B7x", 1))
+    f.patch_link(hd, 0, dg)
+    f.out[0:64] = (b"MDF     " + b"4.10    " + b"itpms   " + b"\x00" * 4 + struct.pack("<H", 410)
+                   + b"\x00" * 30 + b"\x00" * 4)
+    f.out[64:64] = b""
+    with open(path, "wb") as out:
+        out.write(f.out)
+    # asammdf must read it as the frames written.
+    from asammdf import MDF
+    mdf = MDF(path)
+    ids = list(mdf.get("CAN_DataFrame.ID", group=0).samples) + list(mdf.get("CAN_RemoteFrame.ID", group=1).samples)
+    assert sorted(ids) == sorted(e["id"] for e in expected), "asammdf reads the ids back"
+    return sorted(expected, key=lambda e: e["t"])
+
+
 def write_mf4(path, msgs, **kwargs):
     from can.io.mf4 import MF4Writer
     with MF4Writer(path, **kwargs) as w:
@@ -166,6 +265,8 @@ def main():
         mf4 = os.path.join(OUT, name)
         write_mf4(mf4, msgs, compression_level=level)
         expected[name] = read_back(MF4Reader(mf4))
+    for name, compress in [("unsorted.mf4", False), ("unsorted_dz.mf4", True)]:
+        expected[name] = write_unsorted_mf4(os.path.join(OUT, name), msgs, compress)
     with open(os.path.join(OUT, "expected.json"), "w") as f:
         json.dump(expected, f, indent=0)
     for name, fr in expected.items():
