@@ -104,9 +104,13 @@ fn encode_all(name: &str, simulate: &[&str]) -> Vec<Encoded> {
         .collect()
 }
 
+fn can_say_invalid(f: &itpms_can::FieldSource) -> bool {
+    f.invalid_if.is_some() || f.valid_if.is_some() || !f.invalid_raw.is_empty()
+}
+
 /// Every sample of the log against the CSV's, field by field; returns the worst difference
-/// in DBC steps.
-fn compare_samples(e: &Encoded) -> f64 {
+/// in DBC steps and the invalid values carried and not carried.
+fn compare_samples(e: &Encoded) -> (f64, u64, u64) {
     let db = Database::from_file(&e.dbc).unwrap();
     let map = SignalMap::from_file(&e.map).unwrap();
     let mut builder = SampleBuilder::new(db, &map).unwrap();
@@ -114,6 +118,8 @@ fn compare_samples(e: &Encoded) -> f64 {
     let mut csv =
         SimCsvReader::new(BufReader::new(std::fs::File::open(&e.csv).unwrap()), true).unwrap();
     let (mut n, mut worst) = (0u64, 0.0f64);
+    // Invalid values the map carried (and itpms saw as invalid), and those it cannot carry.
+    let (mut said, mut unsaid) = (0u64, 0u64);
     // Each wheel's rotation integrated from the CSV's wheel speeds (trapezoids), now and a
     // tick ago: what a pulse counter counts.
     let mut angle = [0.0f64; 4];
@@ -166,11 +172,19 @@ fn compare_samples(e: &Encoded) -> f64 {
                         e.log.display()
                     );
                 }
-                (a, b) => assert_eq!(
-                    a.is_valid(),
-                    b.is_valid(),
-                    "{name} sample {n}: {a:?} vs {b:?}"
-                ),
+                // A map field with no qualifier, validity flag or sentinel cannot carry an
+                // invalid value: the bus sends a value anyway.
+                (_, b) if !b.is_valid() && !can_say_invalid(&map.fields[name]) => unsaid += 1,
+                (a, b) => {
+                    if !b.is_valid() {
+                        said += 1;
+                    }
+                    assert_eq!(
+                        a.is_valid(),
+                        b.is_valid(),
+                        "{name} sample {n}: {a:?} vs {b:?}"
+                    )
+                }
             }
         }
         n += 1;
@@ -186,7 +200,7 @@ fn compare_samples(e: &Encoded) -> f64 {
         "{st:?}"
     );
     assert!(n > 1000);
-    worst
+    (worst, said, unsaid)
 }
 
 /// The diagnosis changes of `itpms replay --json` (time, lamp, malfunction, wheels, kind).
@@ -246,20 +260,37 @@ fn same_diagnosis(e: &Encoded, t_tolerance_s: f64) -> (Value, Value) {
 
 #[test]
 fn four_platforms_decode_a_drive_as_cantools_encoded_it() {
-    for e in encode_all(
-        "short",
-        &["--cycle", "urban", "--duration-s", "90", "--seed", "3"],
-    ) {
-        let worst = compare_samples(&e);
+    // The yaw rate and the steering angle drop out for a while: VW's qualifier bits and
+    // Ford's quality factors say so; Toyota's and Hyundai's maps have nothing to say it with.
+    let drive = [
+        "--cycle",
+        "urban",
+        "--duration-s",
+        "90",
+        "--seed",
+        "3",
+        "--fault",
+        "sensor:yaw_rate:dropout@30s/20s",
+        "--fault",
+        "sensor:steering:dropout@55s/10s",
+    ];
+    for e in encode_all("short", &drive) {
+        let (worst, said, unsaid) = compare_samples(&e);
+        let name = e.log.file_name().unwrap().to_string_lossy().to_string();
         let (can, _) = same_diagnosis(&e, 0.0);
         println!(
-            "{}: samples within {worst:.2} DBC steps; {} frames, lamp {}, counter drops {}, checksum drops {}",
-            e.log.file_name().unwrap().to_string_lossy(),
+            "{name}: samples within {worst:.2} DBC steps; invalid values carried {said}, not expressible {unsaid}; {} frames, lamp {}, counter drops {}, checksum drops {}",
             can["frames"],
             can["lamp"],
             can["counter_dropped_frames"],
             can["checksum_dropped_frames"]
         );
+        if name.starts_with("vw") || name.starts_with("ford") {
+            assert!(
+                said > 1000 && unsaid == 0,
+                "{name}: {said} invalid values carried, {unsaid} not"
+            );
+        }
     }
 }
 
@@ -280,7 +311,7 @@ fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
         ],
     );
     for e in drives {
-        compare_samples(&e);
+        let _ = compare_samples(&e);
         let (can, csv) = same_diagnosis(&e, 30.0);
         println!(
             "{}: lamp {} at {} s naming {} ({}); the CSV replay at {} s",
