@@ -133,7 +133,7 @@ fn changes(lines: &[Value]) -> Vec<Value> {
 }
 
 #[test]
-fn a_drive_split_into_files_replays_as_one() {
+fn a_drive_split_into_three_files_replays_as_one() {
     let drive = temp("split-whole.log");
     let dbc = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.dbc");
     let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../can/dbc/itpms_sim.toml");
@@ -156,15 +156,30 @@ fn a_drive_split_into_files_replays_as_one() {
             "puncture:rr:-40%@700s/20s",
         ],
     );
+    // Three files, cut where a logger cuts by size: anywhere in the stream.
     let text = std::fs::read_to_string(&drive).unwrap();
     let lines: Vec<&str> = text.lines().collect();
-    let (a, b) = lines.split_at(lines.len() * 2 / 5);
-    let (pa, pb) = (temp("split-1.log"), temp("split-2.log"));
-    std::fs::write(&pa, a.join("\n") + "\n").unwrap();
-    std::fs::write(&pb, b.join("\n") + "\n").unwrap();
+    let n = lines.len();
+    let parts = [
+        &lines[..n / 3],
+        &lines[n / 3..n * 4 / 5],
+        &lines[n * 4 / 5..],
+    ];
+    let paths = [
+        temp("split-1.log"),
+        temp("split-2.log"),
+        temp("split-3.log"),
+    ];
+    for (p, part) in paths.iter().zip(parts) {
+        std::fs::write(p, part.join("\n") + "\n").unwrap();
+    }
     let can = ["--dbc", s(&dbc), "--map", s(&map), "--json"];
     let whole = run(&[&["replay", s(&drive)][..], &can].concat());
-    let split = run(&[&["replay", s(&pa), s(&pb)][..], &can].concat());
+    let split = run(&[
+        &["replay", s(&paths[0]), s(&paths[1]), s(&paths[2])][..],
+        &can,
+    ]
+    .concat());
     let (w, p) = (
         &whole.last().unwrap()["summary"],
         &split.last().unwrap()["summary"],
@@ -172,7 +187,7 @@ fn a_drive_split_into_files_replays_as_one() {
     println!("whole: {w}\nsplit: {p}");
     assert_eq!(changes(&whole), changes(&split));
     assert_eq!(w["samples"], p["samples"]);
-    assert_eq!(p["logs"], 2);
+    assert_eq!(p["logs"], 3);
     assert_eq!(w["lamp"], true);
 }
 
@@ -194,7 +209,8 @@ fn split_csv(src: &Path, at_s: f64, a: &Path, b: &Path) {
 
 #[test]
 fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set() {
-    // One car: its first 1500 s are one drive, the rest (a puncture at 1800 s) the next.
+    // One car: its first 1500 s are one drive, the rest (a puncture at 1800 s) the next; the
+    // car stands still from 1440 s to 1560 s, and the ignition is off in the middle.
     let whole = temp("state-whole.csv");
     simulate(
         &whole,
@@ -205,6 +221,8 @@ fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set
             "2400",
             "--seed",
             "12",
+            "--fault",
+            "stop@1440s/120s",
             "--fault",
             "puncture:fl:-40%@1800s/20s",
         ],
@@ -253,6 +271,44 @@ fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set
         lit > puncture_s && lit < puncture_s + 600.0,
         "{lit} vs the puncture at {puncture_s}"
     );
+    // One replay over both drives, a minute parked between them (the timeline the state
+    // replay gives the second drive): the same diagnosis.
+    let both = temp("state-both.csv");
+    let text = std::fs::read_to_string(&two).unwrap();
+    let mut joined = std::fs::read_to_string(&one).unwrap();
+    for l in text.lines().skip(1) {
+        let (t, rest) = l.split_once(',').unwrap();
+        let t: f64 = t.parse().unwrap();
+        joined.push_str(&format!("{},{rest}\n", t + from + 60.0));
+    }
+    std::fs::write(&both, joined).unwrap();
+    let over_both = run(&["replay", s(&both), "--json"]);
+    let o = &over_both.last().unwrap()["summary"];
+    println!(
+        "one replay over both: lamp at {} s naming {}; with --state at {lit:.3} s",
+        o["lamp_first_lit_s"], o["wheels"]
+    );
+    assert_eq!(o["wheels"], r["wheels"]);
+    assert_eq!(o["kind"], r["kind"]);
+    let second: Vec<Value> = changes(&resumed);
+    let reference: Vec<Value> = changes(&over_both)
+        .into_iter()
+        .filter(|c| c[0].as_f64().unwrap() >= from + 60.0)
+        .collect();
+    println!("changes with --state: {second:?}\nover both: {reference:?}");
+    assert_eq!(second.len(), reference.len());
+    assert!(
+        second.iter().all(|c| c[2] == false),
+        "no malfunction after an ignition off at a standstill: {second:?}"
+    );
+    for (a, b) in second.iter().zip(&reference) {
+        let tail = |v: &Value| v.as_array().unwrap()[1..].to_vec();
+        assert_eq!(tail(a), tail(b), "{a} vs {b}");
+        assert!(
+            (a[0].as_f64().unwrap() - b[0].as_f64().unwrap()).abs() < 1.0,
+            "{a} vs {b}"
+        );
+    }
     // The lamp is latched over the next ignition cycle (until a reset).
     let after = run(&["replay", s(&one), "--state", s(&state), "--json"]);
     assert_eq!(changes(&after)[0][1], true, "{:?}", changes(&after)[0]);
