@@ -148,3 +148,105 @@ fn truncated_and_corrupt_blf_is_an_error_naming_the_offset() {
     let e = reader.next_frame(|_| {}).unwrap_err();
     assert!(e.to_string().contains("LOBJ"), "{e}");
 }
+
+/// Reads `bytes` (a BLF) to the end or the first error.
+fn read_blf(bytes: &[u8]) -> (Result<u64, CanError>, itpms_can::ReadStats) {
+    let mut reader = FrameReader::new(bytes, None, false);
+    let mut n = 0;
+    loop {
+        match reader.next_frame(|_| {}) {
+            Ok(Some(_)) => n += 1,
+            Ok(None) => return (Ok(n), reader.stats()),
+            Err(e) => return (Err(e), reader.stats()),
+        }
+    }
+}
+
+#[test]
+fn a_corrupt_zlib_block_is_an_error_and_an_unknown_object_a_counted_skip() {
+    let bytes = std::fs::read(data_dir().join("python_can.blf")).unwrap();
+    // The first container's compressed data start after its two 16-byte headers.
+    let mut bad = bytes.clone();
+    for b in &mut bad[144 + 32 + 2..144 + 32 + 40] {
+        *b ^= 0x5A;
+    }
+    let (result, _) = read_blf(&bad);
+    let e = result.expect_err("a corrupt zlib block is an error");
+    println!("{e}");
+    assert!(e.to_string().contains("zlib"), "{e}");
+    // The version-2 file holds a global marker (object type 96) and error frames are left
+    // out: counted, skipped.
+    let v2 = std::fs::read(data_dir().join("objects_v2.blf")).unwrap();
+    let (n, stats) = read_blf(&v2);
+    assert_eq!(n.unwrap(), 285);
+    assert_eq!(stats.skipped, 1, "{stats:?}");
+    // An object type no reader knows, then a CAN message, in an uncompressed container:
+    // the first skipped and counted, the second read.
+    let object = |kind: u32, body: &[u8]| -> Vec<u8> {
+        let size = 32 + body.len() as u32;
+        let mut o = b"LOBJ".to_vec();
+        o.extend_from_slice(&32u16.to_le_bytes());
+        o.extend_from_slice(&1u16.to_le_bytes());
+        o.extend_from_slice(&size.to_le_bytes());
+        o.extend_from_slice(&kind.to_le_bytes());
+        o.extend_from_slice(&1u32.to_le_bytes()); // 10 us stamps
+        o.extend_from_slice(&[0; 4]);
+        o.extend_from_slice(&500u64.to_le_bytes()); // 5 ms
+        o.extend_from_slice(body);
+        o
+    };
+    let mut inner = object(9999, &[7; 20]);
+    let mut can = vec![1, 0, 0, 3];
+    can.extend_from_slice(&0x123u32.to_le_bytes());
+    can.extend_from_slice(&[0xAA, 0xBB, 0xCC, 0, 0, 0, 0, 0]);
+    inner.extend(object(1, &can));
+    let mut file = v2[..144].to_vec();
+    let size = 32 + inner.len() as u32;
+    file.extend_from_slice(b"LOBJ");
+    file.extend_from_slice(&16u16.to_le_bytes());
+    file.extend_from_slice(&1u16.to_le_bytes());
+    file.extend_from_slice(&size.to_le_bytes());
+    file.extend_from_slice(&10u32.to_le_bytes());
+    file.extend_from_slice(&0u16.to_le_bytes());
+    file.extend_from_slice(&[0; 6]);
+    file.extend_from_slice(&(inner.len() as u32).to_le_bytes());
+    file.extend_from_slice(&[0; 4]);
+    file.extend(inner);
+    let mut reader = FrameReader::new(&file[..], None, true);
+    let f = reader.next_frame(|_| {}).unwrap().expect("the CAN message");
+    assert_eq!((f.id, f.payload()), (0x123, &[0xAA, 0xBB, 0xCC][..]));
+    assert!(reader.next_frame(|_| {}).unwrap().is_none());
+    assert_eq!(reader.stats().skipped, 1);
+}
+
+#[test]
+fn a_bad_mdf_block_link_is_an_error_not_a_panic() {
+    let bytes = std::fs::read(data_dir().join("unsorted.mf4")).unwrap();
+    let dir = std::env::temp_dir().join(format!("itpms-mf4-links-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    // The header block's first link (the first data group) pointing past the end, at the
+    // identification block, and into the middle of a block.
+    for (k, link) in [u64::MAX / 2, bytes.len() as u64 + 64, 0u64, 70]
+        .into_iter()
+        .enumerate()
+    {
+        let mut bad = bytes.clone();
+        bad[64 + 24..64 + 32].copy_from_slice(&link.to_le_bytes());
+        let path = dir.join(format!("bad{k}.mf4"));
+        std::fs::write(&path, &bad).unwrap();
+        let result = FrameReader::open(&path, false).and_then(|mut r| {
+            let mut n = 0u64;
+            while r.next_frame(|_| {})?.is_some() {
+                n += 1;
+            }
+            Ok(n)
+        });
+        println!("link {link}: {result:?}");
+        match result {
+            Err(e) => assert!(e.to_string().contains("MF4"), "{e}"),
+            // A link of 0 is "no data group": an empty file, read as such.
+            Ok(n) => assert_eq!((link, n), (0, 0)),
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
