@@ -46,4 +46,4 @@ pub use map::{
 };
 pub use mf4::{Mf4Reader, Mf4Stats};
 pub use sim_csv::SimCsvReader;
-pub use synthetic::{SyntheticLog, synthetic_candump};
+pub use synthetic::{SyntheticLog, synthetic_candump, write_synthetic_blf, write_synthetic_mf4};

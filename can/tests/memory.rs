@@ -1,7 +1,7 @@
 //! A 1 GB candump log decodes in constant memory: the log is generated as it is read (it is
 //! never in memory), and the process's peak resident memory does not grow while it is read
-//! and every frame decoded. A 256 MB Vector BLF log (one file's zlib containers over and over)
-//! reads in constant memory too.
+//! and every frame decoded. A 1 GiB Vector BLF log and a 1 GiB MDF4 log, written to disk
+//! first, read in constant memory too.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, missing_docs)]
 
 use std::io::BufReader;
@@ -49,63 +49,82 @@ fn a_gigabyte_log_decodes_in_constant_memory() {
     }
 }
 
-/// A BLF file's objects over and over, behind its header, up to `len` bytes.
-struct CycledBlf {
-    header: Vec<u8>,
-    objects: Vec<u8>,
-    pos: u64,
-    len: u64,
+/// Writes a synthetic log of `frames` frames with `write` and reads it back frame by frame:
+/// (frames read, seconds, file bytes).
+fn write_and_read(
+    name: &str,
+    frames: u64,
+    write: &impl Fn(&mut std::io::BufWriter<std::fs::File>, &Database, u64) -> std::io::Result<()>,
+) -> (u64, f64, u64) {
+    let dbc = Path::new(env!("CARGO_MANIFEST_DIR")).join("dbc/itpms_sim.dbc");
+    let db = Database::from_file(&dbc).unwrap();
+    let path = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&path).unwrap());
+        write(&mut out, &db, frames).unwrap();
+        std::io::Write::flush(&mut out).unwrap();
+    }
+    let bytes = std::fs::metadata(&path).unwrap().len();
+    let start = Instant::now();
+    let mut reader = FrameReader::open(&path, true).unwrap();
+    let mut n = 0u64;
+    while reader.next_frame(|_| {}).unwrap().is_some() {
+        n += 1;
+    }
+    let seconds = start.elapsed().as_secs_f64();
+    let _ = std::fs::remove_file(&path);
+    (n, seconds, bytes)
 }
 
-impl std::io::Read for CycledBlf {
-    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        if self.pos >= self.len {
-            return Ok(0);
-        }
-        let h = self.header.len() as u64;
-        let (src, at) = if self.pos < h {
-            (&self.header, self.pos as usize)
-        } else {
-            (
-                &self.objects,
-                ((self.pos - h) % self.objects.len() as u64) as usize,
-            )
-        };
-        let n = buf.len().min(src.len() - at);
-        buf[..n].copy_from_slice(&src[at..at + n]);
-        self.pos += n as u64;
-        Ok(n)
-    }
+/// A log of `frames` frames (about 1 GiB) read after one of a sixteenth of it: the peak
+/// memory after the small one (the reader's working set) and after the big one must be the
+/// same within 4 MB. Returns (frames, seconds, bytes, peak after the small, after the big).
+fn flat_on_a_gigabyte(
+    name: &str,
+    frames: u64,
+    write: impl Fn(&mut std::io::BufWriter<std::fs::File>, &Database, u64) -> std::io::Result<()>,
+) -> (u64, f64, u64, u64, u64) {
+    let before = peak_kb().unwrap_or(0);
+    write_and_read(name, frames / 16, &write);
+    let small = peak_kb().unwrap_or(0);
+    let (n, seconds, bytes) = write_and_read(name, frames, &write);
+    let big = peak_kb().unwrap_or(0);
+    println!("{name}: peak resident memory {before} kB at the start");
+    assert_eq!(n, frames);
+    assert!(bytes > 1 << 30, "{bytes}");
+    assert!(
+        big.saturating_sub(small) < 4096,
+        "peak memory grew from {small} to {big} kB"
+    );
+    (n, seconds, bytes, small, big)
 }
 
 #[test]
-#[ignore = "reads 256 MB of BLF; cargo test --release -p itpms-can --test memory -- --include-ignored"]
-fn a_quarter_gigabyte_blf_log_reads_in_constant_memory() {
-    let file =
-        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/logs/python_can.blf"))
-            .unwrap();
-    let (header, objects) = file.split_at(144);
-    let before = peak_kb();
-    let log = CycledBlf {
-        header: header.to_vec(),
-        objects: objects.to_vec(),
-        pos: 0,
-        len: 144 + (objects.len() as u64) * ((256u64 << 20) / objects.len() as u64),
-    };
-    let mut reader = FrameReader::new(BufReader::with_capacity(1 << 16, log), None, true);
-    let start = Instant::now();
-    let mut frames = 0u64;
-    while reader.next_frame(|_| {}).unwrap().is_some() {
-        frames += 1;
-    }
-    let seconds = start.elapsed().as_secs_f64();
-    let after = peak_kb();
+#[ignore = "writes and reads 1 GiB of BLF; cargo test --release -p itpms-can --test memory -- --include-ignored"]
+fn a_gigabyte_blf_log_reads_in_constant_memory() {
+    // CAN_MESSAGE objects of 48 bytes in zlib containers (about 18 bytes each compressed).
+    let frames = 66_000_000;
+    let (n, seconds, bytes, small, big) = flat_on_a_gigabyte("big.blf", frames, |out, db, n| {
+        itpms_can::write_synthetic_blf(out, db, n, 5)
+    });
     println!(
-        "256 MiB BLF log (zlib containers): {frames} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory {before:?} -> {after:?} kB",
-        frames as f64 / seconds / 1e6
+        "{:.2} GiB BLF log: {n} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory after a sixteenth of it {small} kB, after all of it {big} kB",
+        bytes as f64 / (1u64 << 30) as f64,
+        n as f64 / seconds / 1e6
     );
-    assert!(frames > 9_000_000, "{frames}");
-    if let Some(g) = after.zip(before).map(|(a, b)| a.saturating_sub(b)) {
-        assert!(g < 4096, "peak memory grew {g} kB");
-    }
+}
+
+#[test]
+#[ignore = "writes and reads 1 GiB of MF4; cargo test --release -p itpms-can --test memory -- --include-ignored"]
+fn a_gigabyte_mf4_log_reads_in_constant_memory() {
+    // 24-byte records in one DT block.
+    let frames = 45_000_000;
+    let (n, seconds, bytes, small, big) = flat_on_a_gigabyte("big.mf4", frames, |out, db, n| {
+        itpms_can::write_synthetic_mf4(out, db, n, 5)
+    });
+    println!(
+        "{:.2} GiB MF4 log: {n} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory after a sixteenth of it {small} kB, after all of it {big} kB",
+        bytes as f64 / (1u64 << 30) as f64,
+        n as f64 / seconds / 1e6
+    );
 }
