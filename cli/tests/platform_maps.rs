@@ -70,6 +70,11 @@ struct Encoded {
 }
 
 fn encode_all(name: &str, simulate: &[&str]) -> Vec<Encoded> {
+    encode(name, simulate, &PLATFORMS)
+}
+
+/// A simulated drive encoded for each (DBC, map, log extension).
+fn encode(name: &str, simulate: &[&str], platforms: &[(&str, &str, &str)]) -> Vec<Encoded> {
     let dir = root().join("target/platform-maps").join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let drive = dir.join("drive.csv");
@@ -77,10 +82,10 @@ fn encode_all(name: &str, simulate: &[&str]) -> Vec<Encoded> {
     args.extend_from_slice(simulate);
     itpms(&args);
     let py = python();
-    PLATFORMS
+    platforms
         .iter()
         .map(|(dbc, map, ext)| {
-            let out = dir.join(dbc);
+            let out = dir.join(format!("{dbc}-{ext}"));
             let log = dir.join(format!("{dbc}.{ext}"));
             let map = root().join("can/maps").join(map);
             let status = Command::new(&py)
@@ -325,4 +330,110 @@ fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
         assert_eq!(can["lamp"], Value::Bool(true));
         assert_eq!(can["wheels"], serde_json::json!(["fl"]));
     }
+}
+
+#[test]
+#[ignore = "a 40 min drive in four formats and through a second DBC; cargo test --release -p itpms-cli --test platform_maps -- --include-ignored"]
+fn a_vw_drive_gives_one_diagnosis_in_four_formats_and_through_a_twos_complement_dbc() {
+    let sim = [
+        "--cycle",
+        "rural",
+        "--duration-s",
+        "2400",
+        "--seed",
+        "11",
+        "--fault",
+        "puncture:fl:-30%@1500s/30s",
+    ];
+    let vw = ("vw_mqb", "vw_mqb.toml");
+    let formats: Vec<(&str, &str, &str)> = ["blf", "asc", "log", "mf4"]
+        .iter()
+        .map(|ext| (vw.0, vw.1, *ext))
+        .collect();
+    let logs = encode("formats", &sim, &formats);
+    let replays: Vec<(Vec<Value>, Value)> = logs
+        .iter()
+        .map(|e| {
+            replay(&[
+                e.log.to_str().unwrap(),
+                "--dbc",
+                e.dbc.to_str().unwrap(),
+                "--map",
+                e.map.to_str().unwrap(),
+            ])
+        })
+        .collect();
+    let (first, summary) = &replays[0];
+    for ((changes, s), e) in replays.iter().zip(&logs) {
+        println!(
+            "{}: lamp {} at {} s naming {}; {} diagnosis changes",
+            e.log.file_name().unwrap().to_string_lossy(),
+            s["lamp"],
+            s["lamp_first_lit_s"],
+            s["wheels"],
+            changes.len()
+        );
+        assert_eq!(changes.len(), first.len(), "{changes:?} vs {first:?}");
+        for (a, b) in changes.iter().zip(first) {
+            for key in ["lamp", "malfunction", "wheels", "kind"] {
+                assert_eq!(a[key], b[key], "{a} vs {b}");
+            }
+            let dt = (a["t"].as_f64().unwrap() - b["t"].as_f64().unwrap()).abs();
+            assert!(dt < 1e-3, "{a} vs {b}");
+        }
+        assert!(
+            changes.iter().all(|c| c["malfunction"] == false),
+            "{changes:?}"
+        );
+    }
+    assert_eq!(summary["wheels"], serde_json::json!(["fl"]));
+    // The same drive through the simulator's DBC, whose steering angle and yaw rate are
+    // two's-complement signals, with the fields the VW map carries.
+    let dir = root().join("target/platform-maps/formats");
+    let vw_map = SignalMap::from_file(&root().join("can/maps").join(vw.1)).unwrap();
+    let text = std::fs::read_to_string(root().join("can/dbc/itpms_sim.toml")).unwrap();
+    let (mut map, mut keep) = (String::new(), true);
+    for l in text.lines() {
+        if let Some(name) = l.strip_prefix("[fields.").and_then(|n| n.strip_suffix(']')) {
+            keep = vw_map.fields.contains_key(name);
+        }
+        if keep {
+            map.push_str(l);
+            map.push('\n');
+        }
+    }
+    let map_path = dir.join("itpms_sim_vw_fields.toml");
+    std::fs::write(&map_path, map).unwrap();
+    let dbc = root().join("can/dbc/itpms_sim.dbc");
+    let log = dir.join("twos_complement.log");
+    let mut args = vec![
+        "simulate",
+        "--out",
+        log.to_str().unwrap(),
+        "--format",
+        "candump",
+        "--dbc",
+        dbc.to_str().unwrap(),
+        "--map",
+        map_path.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&sim);
+    itpms(&args);
+    let (twos, t) = replay(&[
+        log.to_str().unwrap(),
+        "--dbc",
+        dbc.to_str().unwrap(),
+        "--map",
+        map_path.to_str().unwrap(),
+    ]);
+    println!(
+        "two's complement DBC: lamp {} at {} s naming {}; VW sign and magnitude: at {} s",
+        t["lamp"], t["lamp_first_lit_s"], t["wheels"], summary["lamp_first_lit_s"]
+    );
+    for key in ["lamp", "wheels", "kind"] {
+        assert_eq!(t[key], summary[key], "{key}: {t} vs {summary}");
+    }
+    assert!(twos.iter().all(|c| c["malfunction"] == false), "{twos:?}");
+    let lit = |s: &Value| s["lamp_first_lit_s"].as_f64().unwrap();
+    assert!((lit(&t) - lit(summary)).abs() < 30.0);
 }
