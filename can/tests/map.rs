@@ -419,3 +419,12 @@ signal = "ESP_HL_Radgeschw_02"
         "{e}"
     );
 }
+
+#[test]
+fn the_fuzz_seed_with_every_new_rule_compiles_against_the_simulators_dbc() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let db = Database::from_file(&dir.join("dbc/itpms_sim.dbc")).unwrap();
+    let text =
+        std::fs::read_to_string(dir.join("../fuzz/corpus/signal_map/e2e_rules.toml")).unwrap();
+    SampleBuilder::new(db, &SignalMap::parse(&text).unwrap()).unwrap();
+}
