@@ -4,11 +4,15 @@
 //! (parsed by `can-dbc`) says where each signal sits in its message ([`Database`]: Intel and
 //! Motorola byte order, signed, unsigned and IEEE float, any start bit and length up to 64,
 //! factor and offset, multiplexing, extended identifiers); [`FrameReader`] streams candump
-//! and Vector ASC logs line by line in constant memory, reporting malformed lines with their
-//! number; a [`SignalMap`] names the message and signal of each `VehicleSample` field and
-//! its unit, and [`SampleBuilder`] turns decoded frames into samples in SI units, with every
-//! signal not refreshed within its timeout invalid. [`SimCsvReader`] reads the CSV that
-//! `itpms simulate` writes back as samples.
+//! and Vector ASC logs line by line, Vector BLF object by object ([`BlfReader`]) and ASAM
+//! MDF4 bus logs window by window ([`Mf4Reader`], through `falcon_mdf`), all in constant
+//! memory, the format recognised from the first bytes, reporting malformed lines with their
+//! number and corrupt files with their offset; a [`SignalMap`] names the message and signal
+//! of each `VehicleSample` field and its unit (with sign signals, qualifiers, sentinels,
+//! wheel pulse counters, and the alive counters and CRC-8 checksums of messages), and
+//! [`SampleBuilder`] turns decoded frames into samples in SI units, with every signal not
+//! refreshed within its timeout invalid and every frame failing its counter or checksum
+//! dropped. [`SimCsvReader`] reads the CSV that `itpms simulate` writes back as samples.
 //!
 //! ```
 //! use itpms_can::{Database, parse_candump};
