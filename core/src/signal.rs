@@ -292,7 +292,7 @@ mod tests {
         assert_eq!(req.difference(have), SignalSet::of(&[SignalId::GpsSpeed]));
         assert_eq!(
             SignalId::ALL.len(),
-            SignalId::HighRateRoadInput as usize + 1
+            SignalId::WheelAngle as usize + 1
         );
     }
 
