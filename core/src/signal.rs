@@ -290,10 +290,7 @@ mod tests {
         assert_eq!(SignalSet::from_bits(1 << SignalId::ALL.len()), None);
         assert_eq!(have.union(req), req);
         assert_eq!(req.difference(have), SignalSet::of(&[SignalId::GpsSpeed]));
-        assert_eq!(
-            SignalId::ALL.len(),
-            SignalId::WheelAngle as usize + 1
-        );
+        assert_eq!(SignalId::ALL.len(), SignalId::WheelAngle as usize + 1);
     }
 
     #[test]

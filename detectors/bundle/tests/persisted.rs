@@ -249,11 +249,16 @@ fn resealed(mut bytes: Vec<u8>) -> Vec<u8> {
 fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
     // Format 1 (before the relearning state) is read as taken in normal running, format 2
     // (before the suspect load evidence) as holding none, format 3 (before the signal
-    // presence) as having seen no signal yet.
+    // presence) as having seen no signal yet, format 4 of a version that watched 19 signals
+    // (before the wheel pulse counters' angle) as not having seen the 20th.
     for (file, version) in [
         ("detectors/bundle/tests/data/snapshot_format_1.bin", 1u16),
         ("detectors/bundle/tests/data/snapshot_format_2.bin", 2),
         ("detectors/bundle/tests/data/snapshot_format_3.bin", 3),
+        (
+            "detectors/bundle/tests/data/snapshot_format_4_19_signals.bin",
+            4,
+        ),
     ] {
         let old = std::fs::read(repo(file)).unwrap();
         assert_eq!(u16::from_le_bytes([old[8], old[9]]), version);

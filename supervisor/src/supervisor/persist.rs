@@ -344,15 +344,17 @@ fn read_presence(r: &mut SnapshotReader<'_>, presence: &mut SignalPresence) -> R
         .ok()
         .and_then(SignalSet::from_bits)
         .ok_or_else(|| snapshot_error("supervisor", "a signal set is out of range"))?;
+    // Signals are only ever added at the end of the list: a snapshot of a version that
+    // watched fewer restores them, the newer ones not yet seen.
     let n = r.u64()?;
-    if n != PRESENCE_STATE_LEN as u64 {
+    if n > PRESENCE_STATE_LEN as u64 {
         return Err(snapshot_error(
             "supervisor",
-            "the number of signals watched differs",
+            "the snapshot watches more signals than this version knows",
         ));
     }
     let mut missing = [0.0; PRESENCE_STATE_LEN];
-    for x in &mut missing {
+    for x in missing.iter_mut().take(n as usize) {
         *x = r.f64()?;
     }
     presence.set_state(seen, missing);
