@@ -951,59 +951,39 @@ fn write_field(f: &Field, m: &MessageDef, value: Option<f64>, data: &mut [u8]) {
     };
     // The other raw value of a one-bit flag (for wider ones, 0 or 1).
     let other = |v: u64| u64::from(v == 0);
-    let value = match (value, f.pulses) {
-        // A rotation as the counter's raw count.
-        (Some(v), Some((rad_per_count, modulus))) => {
-            let count = (v / rad_per_count).floor().rem_euclid(modulus as f64);
-            Some(count * s.factor + s.offset)
-        }
-        (v, _) => v,
-    };
-    match value {
-        Some(v) if f.pulses.is_some() => {
-            s.insert(data, s.raw_of(v));
-            if let Some((i, v)) = f.invalid_if {
-                set(i, other(v), data);
-            }
-            if let Some((i, v)) = f.valid_if {
-                set(i, v, data);
-            }
-        }
-        Some(v) => {
-            let phys = (v - f.offset) / f.factor;
-            let phys = match f.sign {
-                Some((i, negative)) => {
-                    set(
-                        i,
-                        if phys < 0.0 {
-                            negative
-                        } else {
-                            other(negative)
-                        },
-                        data,
-                    );
-                    phys.abs()
-                }
-                None => phys,
-            };
-            s.insert(data, s.raw_of(phys));
-            if let Some((i, v)) = f.invalid_if {
-                set(i, other(v), data);
-            }
-            if let Some((i, v)) = f.valid_if {
-                set(i, v, data);
-            }
+    // The raw bits of a valid value: a rotation as the counter's count, else the value in
+    // the signal's unit (its magnitude, with the sign bit set, for a sign signal).
+    let raw = value.map(|v| match f.pulses {
+        Some((rad_per_count, modulus)) => {
+            (v / rad_per_count).floor().rem_euclid(modulus as f64) as u64
         }
         None => {
-            let all_ones = u64::MAX >> (64 - s.size);
-            s.insert(data, f.invalid_raw.first().copied().unwrap_or(all_ones));
-            if let Some((i, v)) = f.invalid_if {
-                set(i, v, data);
+            let phys = (v - f.offset) / f.factor;
+            if let Some((i, negative)) = f.sign {
+                set(
+                    i,
+                    if phys < 0.0 {
+                        negative
+                    } else {
+                        other(negative)
+                    },
+                    data,
+                );
             }
-            if let Some((i, v)) = f.valid_if {
-                set(i, other(v), data);
-            }
+            s.raw_of(if f.sign.is_some() { phys.abs() } else { phys })
         }
+    });
+    let valid = raw.is_some();
+    let all_ones = u64::MAX >> (64 - s.size);
+    s.insert(
+        data,
+        raw.unwrap_or_else(|| f.invalid_raw.first().copied().unwrap_or(all_ones)),
+    );
+    if let Some((i, v)) = f.invalid_if {
+        set(i, if valid { other(v) } else { v }, data);
+    }
+    if let Some((i, v)) = f.valid_if {
+        set(i, if valid { v } else { other(v) }, data);
     }
 }
 

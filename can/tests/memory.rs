@@ -78,12 +78,12 @@ fn write_and_read(
 
 /// A log of `frames` frames (about 1 GiB) read after one of a sixteenth of it: the peak
 /// memory after the small one (the reader's working set) and after the big one must be the
-/// same within 4 MB. Returns (frames, seconds, bytes, peak after the small, after the big).
+/// same within 4 MB. Prints the figures.
 fn flat_on_a_gigabyte(
     name: &str,
     frames: u64,
     write: impl Fn(&mut std::io::BufWriter<std::fs::File>, &Database, u64) -> std::io::Result<()>,
-) -> (u64, f64, u64, u64, u64) {
+) {
     let before = peak_kb().unwrap_or(0);
     write_and_read(name, frames / 16, &write);
     let small = peak_kb().unwrap_or(0);
@@ -96,7 +96,11 @@ fn flat_on_a_gigabyte(
         big.saturating_sub(small) < 4096,
         "peak memory grew from {small} to {big} kB"
     );
-    (n, seconds, bytes, small, big)
+    println!(
+        "{name}: {:.2} GiB, {n} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory after a sixteenth of it {small} kB, after all of it {big} kB",
+        bytes as f64 / (1u64 << 30) as f64,
+        n as f64 / seconds / 1e6
+    );
 }
 
 #[test]
@@ -104,14 +108,9 @@ fn flat_on_a_gigabyte(
 fn a_gigabyte_blf_log_reads_in_constant_memory() {
     // CAN_MESSAGE objects of 48 bytes in zlib containers (about 18 bytes each compressed).
     let frames = 66_000_000;
-    let (n, seconds, bytes, small, big) = flat_on_a_gigabyte("big.blf", frames, |out, db, n| {
+    flat_on_a_gigabyte("big.blf", frames, |out, db, n| {
         itpms_can::write_synthetic_blf(out, db, n, 5)
     });
-    println!(
-        "{:.2} GiB BLF log: {n} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory after a sixteenth of it {small} kB, after all of it {big} kB",
-        bytes as f64 / (1u64 << 30) as f64,
-        n as f64 / seconds / 1e6
-    );
 }
 
 #[test]
@@ -119,12 +118,7 @@ fn a_gigabyte_blf_log_reads_in_constant_memory() {
 fn a_gigabyte_mf4_log_reads_in_constant_memory() {
     // 24-byte records in one DT block.
     let frames = 45_000_000;
-    let (n, seconds, bytes, small, big) = flat_on_a_gigabyte("big.mf4", frames, |out, db, n| {
+    flat_on_a_gigabyte("big.mf4", frames, |out, db, n| {
         itpms_can::write_synthetic_mf4(out, db, n, 5)
     });
-    println!(
-        "{:.2} GiB MF4 log: {n} frames in {seconds:.1} s ({:.2} M frames/s); peak resident memory after a sixteenth of it {small} kB, after all of it {big} kB",
-        bytes as f64 / (1u64 << 30) as f64,
-        n as f64 / seconds / 1e6
-    );
 }

@@ -15,12 +15,26 @@
 )]
 
 use std::io::BufReader;
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use itpms_can::{Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader, field_signal};
 use itpms_core::{Signal, Wheel};
 use serde_json::Value;
+
+/// The heavy tests' drive: 40 min rural, a -30 % puncture on the front left at 1500 s.
+const PUNCTURE_DRIVE: [&str; 8] = [
+    "--cycle",
+    "rural",
+    "--duration-s",
+    "2400",
+    "--seed",
+    "11",
+    "--fault",
+    "puncture:fl:-30%@1500s/30s",
+];
 
 /// (opendbc DBC, map file, log extension).
 const PLATFORMS: [(&str, &str, &str); 4] = [
@@ -47,11 +61,9 @@ fn python() -> PathBuf {
     root().join("target/reference-venv/bin/python")
 }
 
+/// Runs `itpms` with `args`, which must succeed; its standard output.
 fn itpms(args: &[&str]) -> String {
-    let out = Command::new(env!("CARGO_BIN_EXE_itpms"))
-        .args(args)
-        .output()
-        .unwrap();
+    let out = common::itpms(args);
     assert!(
         out.status.success(),
         "itpms {args:?}: {}",
@@ -302,19 +314,7 @@ fn four_platforms_decode_a_drive_as_cantools_encoded_it() {
 #[test]
 #[ignore = "a 40 min drive through four platforms; cargo test --release -p itpms-cli --test platform_maps -- --include-ignored"]
 fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
-    let drives = encode_all(
-        "puncture",
-        &[
-            "--cycle",
-            "rural",
-            "--duration-s",
-            "2400",
-            "--seed",
-            "11",
-            "--fault",
-            "puncture:fl:-30%@1500s/30s",
-        ],
-    );
+    let drives = encode_all("puncture", &PUNCTURE_DRIVE);
     for e in drives {
         let _ = compare_samples(&e);
         let (can, csv) = same_diagnosis(&e, 30.0);
@@ -335,16 +335,7 @@ fn four_platforms_find_a_puncture_as_the_csv_replay_does() {
 #[test]
 #[ignore = "a 40 min drive in four formats and through a second DBC; cargo test --release -p itpms-cli --test platform_maps -- --include-ignored"]
 fn a_vw_drive_gives_one_diagnosis_in_four_formats_and_through_a_twos_complement_dbc() {
-    let sim = [
-        "--cycle",
-        "rural",
-        "--duration-s",
-        "2400",
-        "--seed",
-        "11",
-        "--fault",
-        "puncture:fl:-30%@1500s/30s",
-    ];
+    let sim = PUNCTURE_DRIVE;
     let vw = ("vw_mqb", "vw_mqb.toml");
     let formats: Vec<(&str, &str, &str)> = ["blf", "asc", "log", "mf4"]
         .iter()
