@@ -49,5 +49,5 @@ pub use map::{
     field_signal,
 };
 pub use mf4::{Mf4Reader, Mf4Stats};
-pub use sim_csv::SimCsvReader;
+pub use sim_csv::{SampleColumns, SimCsvReader};
 pub use synthetic::{SyntheticLog, synthetic_candump, write_synthetic_blf, write_synthetic_mf4};

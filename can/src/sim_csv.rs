@@ -63,7 +63,7 @@ fn column(name: &str) -> Column {
 /// no new fix: absent); a row that is not numbers is reported with its line number.
 pub struct SimCsvReader<R> {
     input: R,
-    columns: Vec<Column>,
+    columns: SampleColumns,
     line: String,
     line_no: u64,
     strict: bool,
@@ -77,15 +77,9 @@ impl<R: BufRead> SimCsvReader<R> {
             path: "csv".into(),
             message: e.to_string(),
         })?;
-        let columns: Vec<Column> = line.trim().split(',').map(column).collect();
-        if !columns.contains(&Column::Time)
-            || !columns.iter().any(|c| matches!(c, Column::WheelSpeed(_)))
-        {
-            return Err(CanError::Line {
-                line: 1,
-                message: "not a simulator CSV (no time_s or wheel_speed_*_radps column)".into(),
-            });
-        }
+        let names: Vec<&str> = line.trim().split(',').collect();
+        let columns =
+            SampleColumns::new(&names).map_err(|message| CanError::Line { line: 1, message })?;
         Ok(SimCsvReader {
             input,
             columns,
@@ -117,22 +111,79 @@ impl<R: BufRead> SimCsvReader<R> {
     }
 
     fn parse_row(&self) -> Result<VehicleSample<'static>, String> {
-        let mut s = VehicleSample::default();
+        let mut values = Vec::with_capacity(self.columns.len());
         let mut cells = 0;
-        let mut time = None;
-        for (c, text) in self.columns.iter().zip(self.line.trim_end().split(',')) {
+        for (i, text) in self.line.trim_end().split(',').enumerate() {
             cells += 1;
-            if *c == Column::Other {
-                continue;
-            }
-            let value = if text.is_empty() {
+            let read = self
+                .columns
+                .columns
+                .get(i)
+                .is_some_and(|c| *c != Column::Other);
+            values.push(if text.is_empty() || !read {
                 None
             } else {
                 Some(
                     text.parse::<f64>()
                         .map_err(|_| format!("cell `{text}` is not a number"))?,
                 )
-            };
+            });
+        }
+        if cells != self.columns.len() {
+            return Err(format!(
+                "{cells} cells where the header has {}",
+                self.columns.len()
+            ));
+        }
+        self.columns.sample(values)
+    }
+}
+
+/// The columns of a simulator CSV (or of a table with the same column names) mapped to the
+/// sample's fields: the bus columns; the ground truth and unknown columns are left out.
+#[derive(Clone, Debug)]
+pub struct SampleColumns {
+    columns: Vec<Column>,
+}
+
+impl SampleColumns {
+    /// The mapping of a header's names; an error if there is no `time_s` or no wheel-speed
+    /// column.
+    pub fn new<S: AsRef<str>>(names: &[S]) -> Result<Self, String> {
+        let columns: Vec<Column> = names.iter().map(|n| column(n.as_ref())).collect();
+        if !columns.contains(&Column::Time)
+            || !columns.iter().any(|c| matches!(c, Column::WheelSpeed(_)))
+        {
+            return Err("not a simulator CSV (no time_s or wheel_speed_*_radps column)".into());
+        }
+        Ok(SampleColumns { columns })
+    }
+
+    /// The number of columns.
+    pub fn len(&self) -> usize {
+        self.columns.len()
+    }
+
+    /// Whether there are no columns (never: `time_s` is one).
+    pub fn is_empty(&self) -> bool {
+        self.columns.is_empty()
+    }
+
+    /// Whether the column of this name is one the sample reads (not ground truth or unknown).
+    pub fn is_bus_column(name: &str) -> bool {
+        column(name) != Column::Other
+    }
+
+    /// One row as a sample: `values` in the columns' order, `None` for an empty cell (a
+    /// signal invalid in that tick; for the GPS speed, no new fix). Flags are true when not
+    /// zero; a value that is not finite is an invalid signal. An error if the time is empty.
+    pub fn sample(
+        &self,
+        values: impl IntoIterator<Item = Option<f64>>,
+    ) -> Result<VehicleSample<'static>, String> {
+        let mut s = VehicleSample::default();
+        let mut time = None;
+        for (c, value) in self.columns.iter().zip(values) {
             let sig = value.map_or(Signal::Invalid, Signal::checked);
             let flag = value.map_or(Signal::Invalid, |v| Signal::Valid(v != 0.0));
             match *c {
@@ -154,12 +205,6 @@ impl<R: BufRead> SimCsvReader<R> {
                 Column::Deflection(w) => s.suspension_deflection_m[w] = sig,
                 Column::Other => {}
             }
-        }
-        if cells != self.columns.len() {
-            return Err(format!(
-                "{cells} cells where the header has {}",
-                self.columns.len()
-            ));
         }
         s.time_s = time.ok_or("no time")?;
         Ok(s)

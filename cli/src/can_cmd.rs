@@ -1,8 +1,7 @@
 //! `itpms decode`: CAN logs (candump, Vector ASC and BLF, ASAM MDF4) through a DBC file.
 
-use std::fs::File;
-use std::io::{BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
 
 use clap::Args;
 use itpms_can::{CanError, Database, FrameReader};
@@ -22,12 +21,6 @@ pub struct DecodeArgs {
     /// Stop at the first malformed line instead of reporting and skipping it.
     #[arg(long)]
     pub strict: bool,
-}
-
-pub(crate) fn open(path: &Path) -> Result<BufReader<File>, String> {
-    File::open(path)
-        .map(|f| BufReader::with_capacity(1 << 16, f))
-        .map_err(|e| format!("{}: {e}", path.display()))
 }
 
 pub(crate) fn report(e: &CanError) {

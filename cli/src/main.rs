@@ -6,7 +6,6 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
-mod availability;
 mod calibration;
 mod can_cmd;
 mod drive;

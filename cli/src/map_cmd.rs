@@ -11,8 +11,8 @@ use itpms_core::{Signal, SignalSet};
 use itpms_detectors::{Config, Registry};
 use serde_json::json;
 
-use crate::availability::Availability;
 use crate::can_cmd::{quiet_when_closed, report, write_error};
+use itpms_replay::Availability;
 
 /// `itpms map ...`.
 #[derive(Debug, Args)]

@@ -4,19 +4,17 @@
 //! outside its zone or missing a signal. Several logs are one drive; `--state` carries the
 //! supervisor over ignition cycles as an ECU does.
 
-use std::fs::File;
-use std::io::{BufRead, BufReader, BufWriter, Write};
-use std::path::{Path, PathBuf};
+use std::io::{BufWriter, Write};
+use std::path::PathBuf;
 
 use clap::Args;
-use itpms_can::{BuildStats, Database, FrameReader, SampleBuilder, SignalMap, SimCsvReader};
-use itpms_core::{Diagnosis, VehicleSample, Wheel};
 use itpms_detectors::{Config, Registry};
-use itpms_supervisor::{FileSlots, SnapshotSlots, Stored, Supervisor};
+use itpms_replay::{
+    DiagnosisChange, Event, LogDrive, Replay, ReplayError, StatusChange, restore_state, store_state,
+};
 use serde_json::json;
 
-use crate::availability::{Availability, Change};
-use crate::can_cmd::{open, quiet_when_closed, report, write_error};
+use crate::can_cmd::{quiet_when_closed, report, write_error};
 
 /// `itpms replay LOG... [--dbc FILE.dbc --map FILE.toml] [--vehicle FILE.toml]
 /// [--config FILE] [--state FILE] [--json]`.
@@ -60,240 +58,6 @@ pub fn replay(args: ReplayArgs) -> Result<(), String> {
     quiet_when_closed(replay_inner(args))
 }
 
-/// One log file being read.
-enum Source {
-    Can(Box<FrameReader<BufReader<File>>>),
-    Csv(SimCsvReader<BufReader<File>>),
-}
-
-fn is_csv(path: &Path, first_line: &str) -> bool {
-    path.extension()
-        .is_some_and(|e| e.eq_ignore_ascii_case("csv"))
-        || first_line.starts_with("time_s,")
-}
-
-/// The files' timestamps on one timeline.
-struct Timeline {
-    /// Added to every timestamp of the current file, s.
-    shift_s: f64,
-    /// Whether the current file has given its first timestamp.
-    started: bool,
-    /// The last timestamp given (shifted), s.
-    last_s: f64,
-}
-
-impl Timeline {
-    /// Moves a timestamp of the current file onto the drive's timeline: a file that starts
-    /// before the previous one ended (an ASC log counts from its own start) follows it.
-    fn place(&mut self, t: f64) -> f64 {
-        if !self.started {
-            self.started = true;
-            if t + self.shift_s < self.last_s {
-                self.shift_s = self.last_s + 0.01 - t;
-            }
-        }
-        let placed = t + self.shift_s;
-        self.last_s = self.last_s.max(placed);
-        placed
-    }
-}
-
-/// The samples of several logs in order, as one drive: one sample builder for all, each
-/// file's timeline moved on when it starts before the previous one ended (ASC logs count
-/// from their own start).
-struct Drive {
-    logs: Vec<PathBuf>,
-    next: usize,
-    current: Option<Source>,
-    builder: Option<SampleBuilder>,
-    strict: bool,
-    timeline: Timeline,
-    /// Frames read, malformed lines and skipped objects over all files.
-    frames: u64,
-    malformed: u64,
-    skipped: u64,
-}
-
-impl Drive {
-    fn new(args: &ReplayArgs) -> Result<Self, String> {
-        let any_csv = args
-            .logs
-            .iter()
-            .map(|p| Ok(is_csv(p, &first_line(p)?)))
-            .collect::<Result<Vec<bool>, String>>()?;
-        let builder = if any_csv.iter().all(|&c| c) {
-            None
-        } else if any_csv.iter().any(|&c| c) {
-            return Err("the logs mix simulator CSV and CAN logs".into());
-        } else {
-            let (Some(dbc), Some(map)) = (&args.dbc, &args.map) else {
-                return Err("a CAN log needs --dbc FILE.dbc and --map FILE.toml".into());
-            };
-            let db = Database::from_file(dbc).map_err(|e| e.to_string())?;
-            let map = SignalMap::from_file(map).map_err(|e| format!("{}: {e}", map.display()))?;
-            Some(SampleBuilder::new(db, &map).map_err(|e| e.to_string())?)
-        };
-        Ok(Drive {
-            logs: args.logs.clone(),
-            next: 0,
-            current: None,
-            builder,
-            strict: args.strict,
-            timeline: Timeline {
-                shift_s: 0.0,
-                started: false,
-                last_s: f64::NEG_INFINITY,
-            },
-            frames: 0,
-            malformed: 0,
-            skipped: 0,
-        })
-    }
-
-    fn open_next(&mut self) -> Result<bool, String> {
-        let Some(path) = self.logs.get(self.next) else {
-            return Ok(false);
-        };
-        self.next += 1;
-        self.current = Some(if self.builder.is_none() {
-            Source::Csv(
-                SimCsvReader::new(open(path)?, self.strict)
-                    .map_err(|e| format!("{}: {e}", path.display()))?,
-            )
-        } else {
-            Source::Can(Box::new(
-                FrameReader::open(path, self.strict).map_err(|e| e.to_string())?,
-            ))
-        });
-        self.timeline.started = false;
-        Ok(true)
-    }
-
-    fn path(&self) -> String {
-        self.logs
-            .get(self.next.saturating_sub(1))
-            .map(|p| p.display().to_string())
-            .unwrap_or_default()
-    }
-
-    fn next_sample(&mut self) -> Result<Option<VehicleSample<'static>>, String> {
-        loop {
-            if self.current.is_none() && !self.open_next()? {
-                return Ok(None);
-            }
-            let path = self.path();
-            let got = match self.current.as_mut() {
-                Some(Source::Can(reader)) => {
-                    let mut out = None;
-                    while let Some(mut frame) = reader
-                        .next_frame(report)
-                        .map_err(|e| format!("{path}: {e}"))?
-                    {
-                        self.frames += 1;
-                        frame.time_s = self.timeline.place(frame.time_s);
-                        if let Some(s) = self.builder.as_mut().and_then(|b| b.push(&frame)) {
-                            out = Some(s);
-                            break;
-                        }
-                    }
-                    let st = reader.stats();
-                    if out.is_none() {
-                        self.malformed += st.malformed;
-                        self.skipped += st.skipped;
-                    }
-                    out
-                }
-                Some(Source::Csv(reader)) => {
-                    let s = reader
-                        .next_sample(report)
-                        .map_err(|e| format!("{path}: {e}"))?;
-                    s.map(|mut s| {
-                        s.time_s = self.timeline.place(s.time_s);
-                        s
-                    })
-                }
-                None => None,
-            };
-            match got {
-                Some(s) => return Ok(Some(s)),
-                None => self.current = None,
-            }
-        }
-    }
-
-    fn build_stats(&self) -> Option<BuildStats> {
-        self.builder.as_ref().map(SampleBuilder::stats)
-    }
-}
-
-fn first_line(path: &Path) -> Result<String, String> {
-    let mut input = open(path)?;
-    let buf = input
-        .fill_buf()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
-    Ok(String::from_utf8_lossy(buf)
-        .lines()
-        .next()
-        .unwrap_or("")
-        .to_string())
-}
-
-/// What changed in a diagnosis (and the signals lost) that is worth a line.
-fn signature(d: &Diagnosis, lost: u32) -> (bool, bool, Option<(String, u8)>, u32) {
-    (
-        d.tell_tale,
-        d.malfunction,
-        d.finding.map(|f| (f.kind.to_string(), f.wheels.bits())),
-        lost,
-    )
-}
-
-fn wheels_of(d: &Diagnosis) -> Vec<String> {
-    d.finding
-        .map(|f| f.wheels.iter().map(|w: Wheel| w.to_string()).collect())
-        .unwrap_or_default()
-}
-
-/// The replay's own record in the snapshot slots: a tag, the drive's last time, then the
-/// supervisor's snapshot.
-const STATE_TAG: &[u8; 8] = b"ITPMSRP1";
-
-/// Restores the supervisor from `--state`; returns the stored drive's last time (0 when
-/// there was no state).
-fn restore_state(supervisor: &mut Supervisor, path: &Path) -> Result<f64, String> {
-    let mut slots = SnapshotSlots::new(FileSlots::new(path));
-    let name = path.display();
-    match slots.load().map_err(|e| format!("--state {name}: {e}"))? {
-        Stored::Empty => Ok(0.0),
-        Stored::Damaged => Err(format!(
-            "--state {name}: both snapshot slots are damaged (refused; delete {name}.a and {name}.b to start afresh)"
-        )),
-        Stored::Snapshot(bytes) => {
-            let (time, snapshot) = match bytes.strip_prefix(STATE_TAG.as_slice()) {
-                Some(rest) if rest.len() >= 8 => {
-                    let (t, snap) = rest.split_at(8);
-                    let t = f64::from_le_bytes(t.try_into().unwrap_or([0; 8]));
-                    (if t.is_finite() { t } else { 0.0 }, snap)
-                }
-                _ => (0.0, bytes.as_slice()),
-            };
-            supervisor
-                .restore(snapshot)
-                .map_err(|e| format!("--state {name}: refused: {e}"))?;
-            Ok(time)
-        }
-    }
-}
-
-fn store_state(supervisor: &Supervisor, path: &Path, last_s: f64) -> Result<(), String> {
-    let mut record = STATE_TAG.to_vec();
-    record.extend_from_slice(&last_s.to_le_bytes());
-    record.extend_from_slice(&supervisor.snapshot());
-    SnapshotSlots::new(FileSlots::new(path))
-        .store(&record)
-        .map_err(|e| format!("--state {}: {e}", path.display()))
-}
-
 fn replay_inner(args: ReplayArgs) -> Result<(), String> {
     let config = match &args.config {
         Some(path) => Config::from_file(path).map_err(|e| e.to_string())?,
@@ -308,157 +72,109 @@ fn replay_inner(args: ReplayArgs) -> Result<(), String> {
     let mut supervisor = config
         .build(&Registry::builtin())
         .map_err(|e| e.to_string())?;
-    let names = supervisor.detector_names();
     // The stored drive ended at `resumed_s`; this one starts after an ignition off.
     let resumed_s = match &args.state {
-        Some(path) => restore_state(&mut supervisor, path)?,
+        Some(path) => restore_state(&mut supervisor, path).map_err(|e| format!("--state {e}"))?,
         None => 0.0,
     };
-    let start_s = if resumed_s > 0.0 {
-        resumed_s + 60.0
-    } else {
-        0.0
-    };
-    let mut drive = Drive::new(&args)?;
+    let mut replay = Replay::new(supervisor);
+    replay.resume_after(resumed_s);
+    let mut drive = LogDrive::open(
+        &args.logs,
+        args.dbc.as_deref(),
+        args.map.as_deref(),
+        args.strict,
+    )
+    .map_err(|e| match e {
+        ReplayError::NoDbcOrMap => "a CAN log needs --dbc FILE.dbc and --map FILE.toml".into(),
+        e => e.to_string(),
+    })?
+    .on_error(report);
     let stdout = std::io::stdout();
     let mut out = BufWriter::new(stdout.lock());
     let io = write_error;
-    let mut last = (false, false, None, 0);
-    let (mut samples, mut lamp_at, mut malfunction_at) = (0u64, None, None);
-    let mut availability = Availability::new(names.len());
-    let mut end_s = start_s;
-    while let Some(mut sample) = drive.next_sample()? {
-        samples += 1;
-        sample.time_s += start_s;
-        end_s = sample.time_s;
-        supervisor.update(&sample);
-        let d = supervisor.diagnosis();
-        for change in availability.update(d.time_s, &d.contributions) {
-            write_status(&mut out, &change, &names, args.json).map_err(io)?;
-        }
-        let lost_set = supervisor.lost_signals();
-        let sig = signature(d, lost_set.bits());
-        if sig == last {
-            continue;
-        }
-        last = sig;
-        let lost: Vec<&str> = lost_set.iter().map(|s| s.name()).collect();
-        if d.tell_tale && lamp_at.is_none() {
-            lamp_at = Some(d.time_s);
-        }
-        if d.malfunction && malfunction_at.is_none() {
-            malfunction_at = Some(d.time_s);
-        }
-        let contributors: Vec<&str> = d
-            .contributions
-            .iter()
-            .filter(|c| c.evidence > 0.0)
-            .filter_map(|c| names.get(c.detector).map(String::as_str))
-            .collect();
-        // While the malfunction indication is lit: each detector that is not available, and
-        // why.
-        let why = if d.malfunction {
-            Availability::why(&d.contributions, &names)
-        } else {
-            Vec::new()
-        };
-        let kind = d.finding.map(|f| f.kind.to_string());
-        let confidence = d.finding.map(|f| f.confidence);
-        if args.json {
-            let why: Vec<_> = why
-                .iter()
-                .map(|(n, r)| json!({"detector": n, "reason": r}))
-                .collect();
-            let line = json!({
-                "t": d.time_s, "lamp": d.tell_tale, "malfunction": d.malfunction,
-                "wheels": wheels_of(d), "kind": kind, "confidence": confidence,
-                "contributors": contributors, "lost_signals": lost, "why": why,
-            });
-            writeln!(out, "{line}").map_err(io)?;
-        } else {
-            writeln!(
-                out,
-                "{:9.2} s  lamp {}  malfunction {}  {} {}{}{}{}{}",
-                d.time_s,
-                if d.tell_tale { "ON " } else { "off" },
-                if d.malfunction { "ON " } else { "off" },
-                kind.as_deref().unwrap_or("no finding"),
-                wheels_of(d).join("+"),
-                confidence.map_or(String::new(), |c| format!(" (confidence {c:.2})")),
-                if contributors.is_empty() {
-                    String::new()
-                } else {
-                    format!(" by {}", contributors.join(", "))
-                },
-                if lost.is_empty() {
-                    String::new()
-                } else {
-                    format!(" (lost: {})", lost.join(", "))
-                },
-                if why.is_empty() {
-                    String::new()
-                } else {
-                    let w: Vec<String> = why.iter().map(|(n, r)| format!("{n}: {r}")).collect();
-                    format!(" -- why: {}", w.join("; "))
-                },
-            )
+    let mut events = Vec::new();
+    while let Some(sample) = drive.next_sample().map_err(|e| e.to_string())? {
+        events.clear();
+        replay.push(&sample, &mut events);
+        for event in &events {
+            match event {
+                Event::Status(change) => write_status(&mut out, change, args.json),
+                Event::Diagnosis(change) => write_change(&mut out, change, args.json),
+            }
             .map_err(io)?;
         }
     }
     if let Some(path) = &args.state {
-        store_state(&supervisor, path, end_s)?;
+        store_state(replay.supervisor(), path, replay.end_s())
+            .map_err(|e| format!("--state {e}"))?;
     }
-    let d = supervisor.diagnosis();
-    let build = drive.build_stats();
-    let detectors = availability.shares(&names);
-    let summary = json!({
-        "summary": {
-            "samples": samples, "frames": drive.frames, "malformed_lines": drive.malformed,
-            "skipped_objects": drive.skipped, "logs": args.logs.len(),
-            "ignored_frames": build.map(|b| b.ignored), "short_signals": build.map(|b| b.short),
-            "out_of_range_signals": build.map(|b| b.out_of_range),
-            "qualified_invalid_signals": build.map(|b| b.qualified_invalid),
-            "counter_dropped_frames": build.map(|b| b.counter_stuck),
-            "checksum_dropped_frames": build.map(|b| b.checksum_failed),
-            "lamp": d.tell_tale, "lamp_first_lit_s": lamp_at, "wheels": wheels_of(d),
-            "kind": d.finding.map(|f| f.kind.to_string()),
-            "malfunction_first_lit_s": malfunction_at,
-            "replayed_s": availability.total_s(), "resumed_from_s": (resumed_s > 0.0).then_some(resumed_s),
-            "detectors": detectors,
-        }
-    });
+    let mut fields = replay.summary();
+    fields.extend(drive.summary_fields());
+    let summary = json!({ "summary": fields });
     if args.json {
         writeln!(out, "{summary}").map_err(io)?;
     } else {
-        write_shares(&mut out, &detectors, availability.total_s()).map_err(io)?;
+        write_shares(&mut out, &replay.shares(), replay.replayed_s()).map_err(io)?;
         writeln!(
             out,
-            "{samples} samples; lamp {}{}; {summary}",
-            if d.tell_tale { "ON" } else { "off" },
-            lamp_at.map_or(String::new(), |t| format!(" since {t:.1} s"))
+            "{} samples; lamp {}{}; {summary}",
+            replay.samples(),
+            if replay.supervisor().diagnosis().tell_tale {
+                "ON"
+            } else {
+                "off"
+            },
+            replay
+                .lamp_first_lit_s()
+                .map_or(String::new(), |t| format!(" since {t:.1} s"))
         )
         .map_err(io)?;
     }
     out.flush().map_err(io)
 }
 
-fn write_status(
-    out: &mut impl Write,
-    change: &Change,
-    names: &[String],
-    json: bool,
-) -> std::io::Result<()> {
-    let name = names.get(change.detector).map_or("?", String::as_str);
+fn write_change(out: &mut impl Write, c: &DiagnosisChange, json: bool) -> std::io::Result<()> {
     if json {
-        let line = json!({"t": change.t_s, "detector": name, "status": change.status.key(),
-            "reason": change.status.reason()});
-        writeln!(out, "{line}")
+        return writeln!(out, "{}", c.to_json());
+    }
+    writeln!(
+        out,
+        "{:9.2} s  lamp {}  malfunction {}  {} {}{}{}{}{}",
+        c.t_s,
+        if c.lamp { "ON " } else { "off" },
+        if c.malfunction { "ON " } else { "off" },
+        c.kind.as_deref().unwrap_or("no finding"),
+        c.wheels.join("+"),
+        c.confidence
+            .map_or(String::new(), |v| format!(" (confidence {v:.2})")),
+        if c.contributors.is_empty() {
+            String::new()
+        } else {
+            format!(" by {}", c.contributors.join(", "))
+        },
+        if c.lost_signals.is_empty() {
+            String::new()
+        } else {
+            format!(" (lost: {})", c.lost_signals.join(", "))
+        },
+        if c.why.is_empty() {
+            String::new()
+        } else {
+            let w: Vec<String> = c.why.iter().map(|(n, r)| format!("{n}: {r}")).collect();
+            format!(" -- why: {}", w.join("; "))
+        },
+    )
+}
+
+fn write_status(out: &mut impl Write, change: &StatusChange, json: bool) -> std::io::Result<()> {
+    if json {
+        writeln!(out, "{}", change.to_json())
     } else {
         writeln!(
             out,
-            "{:9.2} s  {name}: {}",
-            change.t_s,
-            change.status.reason()
+            "{:9.2} s  {}: {}",
+            change.t_s, change.detector, change.reason
         )
     }
 }
