@@ -14,8 +14,8 @@ use itpms_supervisor::{FusionConfig, PerWheelHypothesis};
 use serde::Serialize;
 
 use crate::calibration::{Calibration, Samples};
-use crate::drive::drive;
 use crate::magnitude::{LossEstimate, MagnitudeFigures};
+use itpms_replay::drive;
 
 /// Which scenario matrix.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]

@@ -8,7 +8,6 @@ use clap::{Parser, Subcommand};
 
 mod calibration;
 mod can_cmd;
-mod drive;
 mod evaluate_cmd;
 mod fleet_cmd;
 mod fleet_eval;

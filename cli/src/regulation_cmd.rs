@@ -7,7 +7,7 @@ use clap::Args;
 use itpms_core::{Hypothesis, PerWheel, Wheel, WheelSet};
 use itpms_detectors::{Config, Registry};
 
-use crate::drive::drive;
+use itpms_replay::drive;
 use itpms_sim::VehicleDescription;
 use itpms_sim::procedure::{RegulationTest, Standard, fmvss138, r141};
 use serde::Serialize;

@@ -104,9 +104,6 @@ Faults and events (SPEC; times in s, min or h; `/D` is a ramp or a duration):
 Example: itpms simulate --cycle mixed --duration-s 1800 --seed 3 \\
            --fault puncture:fl:-20%@600s/60s --out drive.csv";
 
-/// The candump time of the drive's start, s since the epoch.
-const CANDUMP_EPOCH_S: f64 = 1_767_225_600.0;
-
 /// Runs `itpms simulate`.
 pub fn run(args: SimulateArgs) -> Result<(), String> {
     if args.vehicle_template {
@@ -181,45 +178,29 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
             let (Some(dbc), Some(map)) = (&args.dbc, &args.map) else {
                 return Err("--format candump needs --dbc FILE.dbc and --map FILE.toml".into());
             };
-            let db = itpms_can::Database::from_file(dbc).map_err(|e| e.to_string())?;
-            let map = itpms_can::SignalMap::from_file(map)
-                .map_err(|e| format!("{}: {e}", map.display()))?;
-            Some(itpms_can::SampleBuilder::new(db, &map).map_err(|e| e.to_string())?)
+            Some(itpms_replay::sample_builder(dbc, map).map_err(|e| e.to_string())?)
         }
         other => return Err(format!("--format {other}: not csv or candump")),
     };
     let file = File::create(&out_path)
         .map_err(|e| format!("cannot create {}: {e}", out_path.display()))?;
     let mut out = BufWriter::new(file);
-    let io = |e: std::io::Error| format!("cannot write {}: {e}", out_path.display());
-    if encoder.is_none() {
-        itpms_sim::csv::write_header(&mut out).map_err(io)?;
-    }
-    let mut frames = Vec::new();
-    let mut rows = 0u64;
-    while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
-        match &mut encoder {
-            None => itpms_sim::csv::write_row(&mut out, &tick).map_err(io)?,
-            Some(enc) => {
-                // Logged as candump does: seconds since the epoch (the drive starts at
-                // 2026-01-01 00:00 UTC).
-                enc.encode(
-                    &tick.sample,
-                    CANDUMP_EPOCH_S + tick.sample.time_s,
-                    &mut frames,
-                );
-                for f in &frames {
-                    itpms_can::write_candump(&mut out, "can0", f).map_err(io)?;
-                }
+    let rows =
+        itpms_replay::write_log(
+            &mut sim,
+            &mut out,
+            encoder.as_mut(),
+            |tick| match &mut high_rate {
+                Some((w, _)) => high_rate_rows(w, &tick.sample),
+                None => Ok(()),
+            },
+        )
+        .map_err(|e| match e {
+            itpms_replay::ReplayError::Log(m) => {
+                format!("cannot write {}: {m}", out_path.display())
             }
-        }
-        if let Some((w, path)) = &mut high_rate {
-            high_rate_rows(w, &tick.sample)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
-        }
-        rows += 1;
-    }
-    out.flush().map_err(io)?;
+            e => e.to_string(),
+        })?;
     if let Some((mut w, path)) = high_rate {
         w.flush()
             .map_err(|e| format!("cannot write {}: {e}", path.display()))?;

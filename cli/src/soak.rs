@@ -10,7 +10,7 @@ use itpms_sim::harness::{par_map, soak_hours};
 use itpms_sim::{SimConfig, VehicleDescription};
 use serde::Serialize;
 
-use crate::drive::drive;
+use itpms_replay::drive;
 
 /// One soak run.
 #[derive(Clone, Debug, Serialize)]

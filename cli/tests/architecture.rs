@@ -1,7 +1,8 @@
 //! The dependency rules of `docs/architecture.md`, checked on the workspace's manifests
 //! (`cargo metadata`): the core depends on no other itpms crate; a detector, the
 //! supervisor, the simulator and the CAN crate depend on the core only; the bundle on the
-//! detectors and the supervisor; the replay on the CAN crate, the supervisor and the bundle;
+//! detectors and the supervisor; the replay on the CAN crate, the supervisor, the bundle and
+//! the simulator;
 //! nothing on the front ends (the command line, the Python package).
 #![allow(
     clippy::unwrap_used,
@@ -101,15 +102,17 @@ fn crates_depend_one_way() {
     for d in &detectors {
         assert!(bundle.contains(d), "the bundle's registry lacks {d}");
     }
-    // The replay is built on the CAN crate, the supervisor and the bundle; the front ends
-    // (the command line, the Python package) are built on it, and nothing on them.
+    // The replay is built on the CAN crate, the supervisor, the bundle and the simulator
+    // (for simulated drives); the front ends (the command line, the Python package) are
+    // built on it, and nothing on them.
     for d in &crates["itpms-replay"].1 {
         assert!(
             [
                 "itpms-core",
                 "itpms-can",
                 "itpms-supervisor",
-                "itpms-detectors"
+                "itpms-detectors",
+                "itpms-sim",
             ]
             .contains(&d.as_str()),
             "itpms-replay depends on {d}"

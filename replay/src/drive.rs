@@ -43,6 +43,15 @@ fn is_csv(path: &Path) -> Result<bool, ReplayError> {
         || first_line(path)?.starts_with("time_s,"))
 }
 
+/// The sample builder of a DBC file and a signal map: frames into samples, or samples
+/// into frames. An error names the file and what is wrong in it.
+pub fn sample_builder(dbc: &Path, map: &Path) -> Result<SampleBuilder, ReplayError> {
+    let db = Database::from_file(dbc).map_err(|e| ReplayError::Setup(e.to_string()))?;
+    let map = SignalMap::from_file(map)
+        .map_err(|e| ReplayError::Setup(format!("{}: {e}", map.display())))?;
+    SampleBuilder::new(db, &map).map_err(|e| ReplayError::Setup(e.to_string()))
+}
+
 /// The files' timestamps on one timeline.
 struct Timeline {
     /// Added to every timestamp of the current file, s.
@@ -122,10 +131,7 @@ impl LogDrive {
             let (Some(dbc), Some(map)) = (dbc, map) else {
                 return Err(ReplayError::NoDbcOrMap);
             };
-            let db = Database::from_file(dbc).map_err(|e| ReplayError::Setup(e.to_string()))?;
-            let map = SignalMap::from_file(map)
-                .map_err(|e| ReplayError::Setup(format!("{}: {e}", map.display())))?;
-            Some(SampleBuilder::new(db, &map).map_err(|e| ReplayError::Setup(e.to_string()))?)
+            Some(sample_builder(dbc, map)?)
         };
         Ok(LogDrive {
             logs: logs.to_vec(),

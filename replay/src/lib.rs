@@ -9,6 +9,8 @@
 //!   ([`StatusChange`], a missing signal named), and each detector's share of time
 //!   available, learning, outside its zone, missing a signal or in a data gap
 //!   ([`Availability`]).
+//! - [`drive`]: a simulated drive through a supervisor as an ECU application runs it
+//!   (snapshots at every ignition restart, a reset when the driver presses it).
 //! - [`restore_state`] and [`store_state`]: the supervisor's state over ignition cycles in
 //!   snapshot slots, as an ECU keeps it.
 //!
@@ -37,11 +39,13 @@
 mod availability;
 mod drive;
 mod session;
+mod simulated;
 mod state;
 
 pub use availability::{Availability, Change, Status};
-pub use drive::{LogDrive, LogStats};
+pub use drive::{LogDrive, LogStats, sample_builder};
 pub use session::{DiagnosisChange, Event, Replay, StatusChange};
+pub use simulated::{CANDUMP_EPOCH_S, drive, write_log};
 pub use state::{restore_state, store_state};
 
 /// What went wrong in a replay: the message names the file, line or setting.
@@ -56,6 +60,9 @@ pub enum ReplayError {
     /// The DBC file, the signal map or the configuration was refused.
     #[error("{0}")]
     Setup(String),
+    /// The simulator refused its configuration or failed.
+    #[error("{0}")]
+    Simulation(String),
     /// The stored state could not be read, was refused, or could not be written.
     #[error("{0}")]
     State(String),

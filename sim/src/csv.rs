@@ -14,11 +14,12 @@
 
 use std::io::{self, Write};
 
-use itpms_core::{Signal, Wheel};
+use itpms_core::{RoadClass, Signal, Wheel};
 
 use crate::sim::Tick;
 
-fn columns() -> Vec<String> {
+/// The column names, in order.
+pub fn column_names() -> Vec<String> {
     let per = |prefix: &str, suffix: &str| -> Vec<String> {
         Wheel::ALL
             .iter()
@@ -58,73 +59,82 @@ fn columns() -> Vec<String> {
 
 /// Writes the header line.
 pub fn write_header(out: &mut impl Write) -> io::Result<()> {
-    writeln!(out, "{}", columns().join(","))
+    writeln!(out, "{}", column_names().join(","))
 }
 
-fn cell(out: &mut impl Write, s: Signal<f64>) -> io::Result<()> {
-    match s.finite() {
-        Some(v) => write!(out, ",{v}"),
-        None => write!(out, ","),
-    }
+/// One cell of a row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Cell {
+    /// An empty cell: the signal absent or invalid in that tick.
+    Empty,
+    /// A number (flags are 0 or 1, the gear its number).
+    Number(f64),
+    /// The road class (its letter).
+    RoadClass(RoadClass),
 }
 
-fn flag(out: &mut impl Write, s: Signal<bool>) -> io::Result<()> {
-    match s.get() {
-        Some(b) => write!(out, ",{}", u8::from(b)),
-        None => write!(out, ","),
-    }
+fn value(s: Signal<f64>) -> Cell {
+    s.finite().map_or(Cell::Empty, Cell::Number)
+}
+
+fn flag(s: Signal<bool>) -> Cell {
+    s.get()
+        .map_or(Cell::Empty, |b| Cell::Number(f64::from(u8::from(b))))
+}
+
+/// One tick's cells, in the order of [`column_names`] (`out` is cleared first).
+pub fn cells(tick: &Tick<'_>, out: &mut Vec<Cell>) {
+    let s = &tick.sample;
+    let t = tick.truth;
+    out.clear();
+    out.push(Cell::Number(s.time_s));
+    out.extend(Wheel::ALL.map(|w| value(s.wheel_speed_radps[w])));
+    out.extend(
+        [
+            s.steering_wheel_angle_rad,
+            s.yaw_rate_radps,
+            s.accel_lat_mps2,
+            s.accel_long_mps2,
+            s.vehicle_speed_mps,
+            s.gps_speed_mps,
+        ]
+        .map(value),
+    );
+    out.extend([s.brake_active, s.abs_active, s.esc_active].map(flag));
+    out.push(
+        s.gear
+            .get()
+            .map_or(Cell::Empty, |g| Cell::Number(f64::from(g.number()))),
+    );
+    out.push(flag(s.door_open));
+    out.push(value(s.ambient_temperature_k));
+    out.extend(Wheel::ALL.map(|w| value(s.chassis_accel_mps2[w])));
+    out.extend(Wheel::ALL.map(|w| value(s.suspension_deflection_m[w])));
+    out.extend(Wheel::ALL.map(|w| Cell::Number(t.road_height_m[w])));
+    out.push(Cell::RoadClass(t.road_class));
+    out.extend(Wheel::ALL.map(|w| Cell::Number(t.pressure_kpa[w])));
+    out.push(Cell::Number(t.added_load_kg));
+    out.push(Cell::Number(t.speed_mps));
+    out.extend(Wheel::ALL.map(|w| Cell::Number(t.tyre_stiffness_n_per_m[w])));
+    out.push(Cell::Number(f64::from(u8::from(t.reset))));
+    out.push(Cell::Number(f64::from(u8::from(t.ignition_restart))));
 }
 
 /// Writes one tick as a row.
 pub fn write_row(out: &mut impl Write, tick: &Tick<'_>) -> io::Result<()> {
-    let s = &tick.sample;
-    let t = tick.truth;
-    write!(out, "{}", s.time_s)?;
-    for w in Wheel::ALL {
-        cell(out, s.wheel_speed_radps[w])?;
+    let mut row = Vec::with_capacity(64);
+    cells(tick, &mut row);
+    for (i, c) in row.iter().enumerate() {
+        if i > 0 {
+            out.write_all(b",")?;
+        }
+        match c {
+            Cell::Empty => {}
+            Cell::Number(v) => write!(out, "{v}")?,
+            Cell::RoadClass(r) => write!(out, "{r}")?,
+        }
     }
-    for sig in [
-        s.steering_wheel_angle_rad,
-        s.yaw_rate_radps,
-        s.accel_lat_mps2,
-        s.accel_long_mps2,
-        s.vehicle_speed_mps,
-        s.gps_speed_mps,
-    ] {
-        cell(out, sig)?;
-    }
-    for sig in [s.brake_active, s.abs_active, s.esc_active] {
-        flag(out, sig)?;
-    }
-    match s.gear.get() {
-        Some(g) => write!(out, ",{}", g.number())?,
-        None => write!(out, ",")?,
-    }
-    flag(out, s.door_open)?;
-    cell(out, s.ambient_temperature_k)?;
-    for w in Wheel::ALL {
-        cell(out, s.chassis_accel_mps2[w])?;
-    }
-    for w in Wheel::ALL {
-        cell(out, s.suspension_deflection_m[w])?;
-    }
-    for w in Wheel::ALL {
-        write!(out, ",{}", t.road_height_m[w])?;
-    }
-    write!(out, ",{}", t.road_class)?;
-    for w in Wheel::ALL {
-        write!(out, ",{}", t.pressure_kpa[w])?;
-    }
-    write!(out, ",{},{}", t.added_load_kg, t.speed_mps)?;
-    for w in Wheel::ALL {
-        write!(out, ",{}", t.tyre_stiffness_n_per_m[w])?;
-    }
-    writeln!(
-        out,
-        ",{},{}",
-        u8::from(t.reset),
-        u8::from(t.ignition_restart)
-    )
+    writeln!(out)
 }
 
 #[cfg(test)]
