@@ -260,6 +260,21 @@ def _faults(faults: Optional[Sequence[str]]) -> list:
     return [str(f) for f in faults]
 
 
+def _sim_spec(cycle, duration_s, seed, faults, vehicle, road_class=None, road_input=False) -> dict:
+    """A simulation as the extension takes it."""
+    vk, vt = _vehicle(vehicle)
+    return {
+        "cycle": str(cycle),
+        "duration_s": float(duration_s),
+        "seed": int(seed),
+        "faults": _faults(faults),
+        "vehicle_kind": vk,
+        "vehicle_text": vt,
+        "road_class": road_class,
+        "road_input": bool(road_input),
+    }
+
+
 def simulate(
     cycle: str,
     duration_s: float,
@@ -277,10 +292,7 @@ def simulate(
     ``mixed``, ``regulation`` or ``fmvss138``. ``faults``: specs in the grammar of
     ``itpms simulate --fault``, e.g. ``"puncture:fl:-20%@600s/60s"``. Releases the GIL.
     """
-    vk, vt = _vehicle(vehicle)
-    names, columns = _itpms.simulate(
-        cycle, float(duration_s), int(seed), _faults(faults), vk, vt, road_class, bool(road_input)
-    )
+    names, columns = _itpms.simulate(_sim_spec(cycle, duration_s, seed, faults, vehicle, road_class, road_input))
     arrays = []
     for name, data in zip(names, columns):
         arr = _floats(data)
@@ -310,16 +322,9 @@ def simulate_to_file(
     """Writes a simulated drive as ``itpms simulate --out`` does: the simulator's CSV
     (``format="csv"``) or a candump log of the bus through a DBC file and a signal map
     (``format="candump"``). Returns the ticks written. Releases the GIL."""
-    vk, vt = _vehicle(vehicle)
     return _itpms.simulate_to_file(
         os.fspath(path),
-        cycle,
-        float(duration_s),
-        int(seed),
-        _faults(faults),
-        vk,
-        vt,
-        road_class,
+        _sim_spec(cycle, duration_s, seed, faults, vehicle, road_class),
         format,
         None if dbc is None else _existing(dbc, "DBC file"),
         None if map is None else _existing(map, "signal map"),

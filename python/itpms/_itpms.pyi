@@ -6,7 +6,7 @@ a kind and a text: ``default``; ``toml`` or ``json`` (the text); ``file`` (a pat
 ``fleet`` (a variant's number, vehicles only).
 """
 
-from typing import Dict, List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple, TypedDict
 
 __version__: str
 
@@ -47,31 +47,24 @@ def column_names() -> List[str]:
 def fleet_vehicle(n: int) -> Tuple[str, str, str, str]:
     """Fleet variant ``n``: its vehicle file (TOML), half, segment and sensor set."""
 
-def simulate(
-    cycle: str,
-    duration_s: float,
-    seed: int,
-    faults: List[str],
-    vehicle_kind: Optional[str] = None,
-    vehicle_text: Optional[str] = None,
-    road_class: Optional[str] = None,
-    road_input: bool = False,
-) -> Tuple[List[str], List[bytes]]:
+class SimSpec(TypedDict):
+    """A simulation: every key is required (``None`` where optional)."""
+
+    cycle: str
+    duration_s: float
+    seed: int
+    faults: List[str]
+    vehicle_kind: Optional[str]
+    vehicle_text: Optional[str]
+    road_class: Optional[str]
+    road_input: bool
+
+def simulate(spec: SimSpec) -> Tuple[List[str], List[bytes]]:
     """A simulated drive: the column names and each column's f64 bytes (the road class as
     its index in ``ABCDEFGH``). Releases the GIL."""
 
 def simulate_to_file(
-    path: str,
-    cycle: str,
-    duration_s: float,
-    seed: int,
-    faults: List[str],
-    vehicle_kind: Optional[str] = None,
-    vehicle_text: Optional[str] = None,
-    road_class: Optional[str] = None,
-    format: str = "csv",
-    dbc: Optional[str] = None,
-    map: Optional[str] = None,
+    path: str, spec: SimSpec, format: str = "csv", dbc: Optional[str] = None, map: Optional[str] = None
 ) -> int:
     """Writes a simulated drive as the CSV or a candump log; the ticks written."""
 
@@ -96,16 +89,6 @@ def replay(
     """Logs replayed as one drive: the diagnosis changes as columns, the status changes (JSON
     lines) and the summary (JSON). Releases the GIL."""
 
-def run_scenario(
-    cycle: str,
-    duration_s: float,
-    seed: int,
-    faults: List[str],
-    vehicle_kind: Optional[str] = None,
-    vehicle_text: Optional[str] = None,
-    road_class: Optional[str] = None,
-    config_kind: str = "default",
-    config_text: Optional[str] = None,
-) -> Dict[str, object]:
+def run_scenario(spec: SimSpec, config_kind: str = "default", config_text: Optional[str] = None) -> Dict[str, object]:
     """One simulated scenario through the supervisor, scored against its tyre faults.
     Releases the GIL."""

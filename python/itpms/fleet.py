@@ -25,7 +25,7 @@ from typing import Any, Callable, Iterable, List, Mapping, Optional, Sequence, T
 
 import pyarrow as pa
 
-from . import ConfigLike, PathLike, VehicleLike, _config, _existing, _itpms, _vehicle
+from . import ConfigLike, PathLike, VehicleLike, _config, _existing, _itpms, _sim_spec, _vehicle
 
 __all__ = ["campaign", "replay_many"]
 
@@ -175,18 +175,9 @@ def _scenario_one(task: Tuple[int, dict, tuple]) -> dict:
         "vehicle": None if sc.get("vehicle") is None else str(sc.get("vehicle"))[:200],
     }
     try:
-        vk, vt = _portable(*_vehicle(sc.get("vehicle")))
-        result = _itpms.run_scenario(
-            str(sc["cycle"]),
-            float(sc["duration_s"]),
-            int(sc.get("seed", 1)),
-            row["faults"],
-            vk,
-            vt,
-            sc.get("road_class"),
-            config[0],
-            config[1],
-        )
+        spec = _sim_spec(sc["cycle"], sc["duration_s"], sc.get("seed", 1), row["faults"], None, sc.get("road_class"))
+        spec["vehicle_kind"], spec["vehicle_text"] = _portable(*_vehicle(sc.get("vehicle")))
+        result = _itpms.run_scenario(spec, config[0], config[1])
     except KeyError as e:
         row["error"] = f"scenario {index}: no {e.args[0]}"
         return row

@@ -5,7 +5,7 @@ use itpms_sim::FaultKind;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::columns::sim_config;
+use crate::columns::SimSpec;
 use crate::{error, setup};
 
 /// Runs one scenario (the simulator's drive with its faults and events, through a
@@ -16,30 +16,14 @@ use crate::{error, setup};
 /// run without a tyre fault, is a false alarm; `isolated` when the lamp came and the
 /// finding at the end names exactly the deflated tyres.
 #[pyfunction]
-#[pyo3(signature = (cycle, duration_s, seed, faults, vehicle_kind=None, vehicle_text=None, road_class=None, config_kind="default", config_text=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (spec, config_kind="default", config_text=None))]
 pub(crate) fn run_scenario<'py>(
     py: Python<'py>,
-    cycle: &str,
-    duration_s: f64,
-    seed: u64,
-    faults: Vec<String>,
-    vehicle_kind: Option<&str>,
-    vehicle_text: Option<&str>,
-    road_class: Option<&str>,
+    spec: SimSpec,
     config_kind: &str,
     config_text: Option<&str>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let run = sim_config(
-        cycle,
-        duration_s,
-        seed,
-        &faults,
-        vehicle_kind,
-        vehicle_text,
-        road_class,
-        false,
-    )?;
+    let run = spec.config()?;
     let mut config = setup::config(config_kind, config_text)?;
     config = config.with_vehicle(run.vehicle.clone()).map_err(error)?;
     let (mut onset_s, mut done_s, mut deflated) =

@@ -46,72 +46,62 @@ pub(crate) fn to_bytes<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyByt
     PyBytes::new(py, &out)
 }
 
-/// The simulator's configuration from the Python arguments.
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn sim_config(
-    cycle: &str,
+/// A simulation as the Python side describes it (a dict with every key).
+#[derive(FromPyObject)]
+#[pyo3(from_item_all)]
+pub(crate) struct SimSpec {
+    cycle: String,
     duration_s: f64,
     seed: u64,
-    faults: &[String],
-    vehicle_kind: Option<&str>,
-    vehicle_text: Option<&str>,
-    road_class: Option<&str>,
+    faults: Vec<String>,
+    vehicle_kind: Option<String>,
+    vehicle_text: Option<String>,
+    road_class: Option<String>,
     road_input: bool,
-) -> PyResult<SimConfig> {
-    let cycle: Cycle = cycle.parse().map_err(error)?;
-    let faults = faults
-        .iter()
-        .map(|f| f.parse::<Fault>())
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(error)?;
-    let mut vehicle = match (vehicle_kind, vehicle_text) {
-        (Some(kind), Some(text)) => setup::vehicle(kind, text)?,
-        _ => itpms_sim::VehicleDescription::default(),
-    };
-    vehicle.sensors.road_preview |= road_input;
-    let road_class = match road_class {
-        Some(c) => Some(
-            c.parse::<RoadClass>()
-                .map_err(|e| error(format!("road_class {c}: {e}")))?,
-        ),
-        None => None,
-    };
-    Ok(SimConfig {
-        vehicle,
-        cycle,
-        seed,
-        duration_s,
-        faults,
-        road_class,
-    })
+}
+
+impl SimSpec {
+    /// The simulator's configuration; an error names a bad cycle, fault, vehicle or road
+    /// class.
+    pub(crate) fn config(&self) -> PyResult<SimConfig> {
+        let cycle: Cycle = self.cycle.parse().map_err(error)?;
+        let faults = self
+            .faults
+            .iter()
+            .map(|f| f.parse::<Fault>())
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(error)?;
+        let mut vehicle = match (&self.vehicle_kind, &self.vehicle_text) {
+            (Some(kind), Some(text)) => setup::vehicle(kind, text)?,
+            _ => itpms_sim::VehicleDescription::default(),
+        };
+        vehicle.sensors.road_preview |= self.road_input;
+        let road_class = match &self.road_class {
+            Some(c) => Some(
+                c.parse::<RoadClass>()
+                    .map_err(|e| error(format!("road_class {c}: {e}")))?,
+            ),
+            None => None,
+        };
+        Ok(SimConfig {
+            vehicle,
+            cycle,
+            seed: self.seed,
+            duration_s: self.duration_s,
+            faults,
+            road_class,
+        })
+    }
 }
 
 /// Simulates a drive; returns the column names and each column's f64 bytes (NaN for an
 /// empty cell; the road class as its index in `ABCDEFGH`).
 #[pyfunction]
-#[pyo3(signature = (cycle, duration_s, seed, faults, vehicle_kind=None, vehicle_text=None, road_class=None, road_input=false))]
-#[allow(clippy::too_many_arguments)]
 pub(crate) fn simulate<'py>(
     py: Python<'py>,
-    cycle: &str,
-    duration_s: f64,
-    seed: u64,
-    faults: Vec<String>,
-    vehicle_kind: Option<&str>,
-    vehicle_text: Option<&str>,
-    road_class: Option<&str>,
-    road_input: bool,
+    spec: SimSpec,
 ) -> PyResult<(Vec<String>, Vec<Bound<'py, PyBytes>>)> {
-    let config = sim_config(
-        cycle,
-        duration_s,
-        seed,
-        &faults,
-        vehicle_kind,
-        vehicle_text,
-        road_class,
-        road_input,
-    )?;
+    let config = spec.config()?;
     let names = itpms_sim::csv::column_names();
     let n = names.len();
     let columns = py.detach(move || -> Result<Vec<Vec<f64>>, String> {
@@ -140,32 +130,16 @@ pub(crate) fn simulate<'py>(
 /// Simulates a drive into a file as `itpms simulate --out` does: the simulator's CSV, or a
 /// candump log through a DBC file and a signal map. Returns the ticks written.
 #[pyfunction]
-#[pyo3(signature = (path, cycle, duration_s, seed, faults, vehicle_kind=None, vehicle_text=None, road_class=None, format="csv", dbc=None, map=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (path, spec, format="csv", dbc=None, map=None))]
 pub(crate) fn simulate_to_file(
     py: Python<'_>,
     path: PathBuf,
-    cycle: &str,
-    duration_s: f64,
-    seed: u64,
-    faults: Vec<String>,
-    vehicle_kind: Option<&str>,
-    vehicle_text: Option<&str>,
-    road_class: Option<&str>,
+    spec: SimSpec,
     format: &str,
     dbc: Option<PathBuf>,
     map: Option<PathBuf>,
 ) -> PyResult<u64> {
-    let config = sim_config(
-        cycle,
-        duration_s,
-        seed,
-        &faults,
-        vehicle_kind,
-        vehicle_text,
-        road_class,
-        false,
-    )?;
+    let config = spec.config()?;
     let mut encoder = match format {
         "csv" => None,
         "candump" => {
