@@ -28,6 +28,10 @@ pub enum Suite {
     /// `--hours` of fault-free driving (1000 by default) over every cycle, load, road class
     /// and the off-protocol set: false alarms and time with the malfunction indication lit.
     Soak,
+    /// Each fleet vehicle (`--vehicles`, all without it) lives `--days` of drives: tread
+    /// wear, the seasons' temperatures, diffusion and a slow leak, tyre service; the
+    /// supervisor stored at every ignition off and restored at the next start.
+    Year,
 }
 
 /// Arguments of `itpms evaluate`.
@@ -55,6 +59,9 @@ pub struct EvaluateArgs {
     /// Fault-free hours of the soak suite.
     #[arg(long, value_name = "H", default_value_t = 1000.0)]
     pub hours: f64,
+    /// Days each vehicle lives (year suite).
+    #[arg(long, value_name = "D", default_value_t = 365.0)]
+    pub days: f64,
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "OUT.json")]
     pub json: Option<PathBuf>,
@@ -164,6 +171,8 @@ fn regulation_run(
         duration_s: WARM_SOAK_S + DEFLATION_STOP_S + LIMIT_S,
         faults,
         road_class: None,
+        tyres: None,
+        clock_start_s: 0.0,
     }
 }
 
@@ -175,14 +184,14 @@ fn scenarios(
 ) -> Result<Vec<Scenario>, String> {
     let (percents, seeds): (&[f64], u64) = match suite {
         Suite::Quick => (&[20.0], 1),
-        Suite::Full | Suite::Soak => (&FULL_LEVELS, seeds.max(1)),
+        Suite::Full | Suite::Soak | Suite::Year => (&FULL_LEVELS, seeds.max(1)),
     };
     let onset = WARM_SOAK_S + 60.0;
     let run = |faults, seed| regulation_run(vehicle, faults, seed);
     let (mut out, mut seed) = tyre_scenarios(percents, seeds, first_seed, vehicle);
     let corners: &[Wheel] = match suite {
         Suite::Quick => &[Wheel::FL],
-        Suite::Full | Suite::Soak => &Wheel::ALL,
+        Suite::Full | Suite::Soak | Suite::Year => &Wheel::ALL,
     };
     for &w in corners {
         for (kind, pct) in [("spring", 30.0), ("damper", 50.0)] {
@@ -734,6 +743,13 @@ pub(crate) fn decision_threshold(config: &Config) -> f64 {
 pub fn run(args: EvaluateArgs) -> Result<(), String> {
     let mut config = crate::regulation_cmd::load_config(args.config.as_deref())?;
     filter_detectors(&mut config, &args.detectors)?;
+    if args.suite == Suite::Year {
+        if !(args.days.is_finite() && args.days > 0.0) {
+            return Err(format!("--days {}: a number of days above 0", args.days));
+        }
+        let variants = crate::fleet_cmd::variants(args.vehicles.as_deref())?;
+        return crate::year::run(&variants, &config, args.days, args.json.as_deref());
+    }
     crate::fleet_cmd::vehicles_need_fleet(args.vehicles.as_deref(), args.fleet)?;
     if args.fleet {
         return crate::fleet_eval::run(&args, config);
@@ -779,6 +795,7 @@ pub fn run(args: EvaluateArgs) -> Result<(), String> {
         Suite::Quick => "quick",
         Suite::Full => "full",
         Suite::Soak => "soak",
+        Suite::Year => "year",
     };
     println!(
         "itpms evaluate --suite {suite}: {} runs ({} fault, {} fault-free)",

@@ -93,6 +93,7 @@ pub fn run(args: &EvaluateArgs, config: Config) -> Result<(), String> {
         Suite::Soak => soak(args, &variants, &configs),
         Suite::Full => crate::fleet_full::run(args, &variants, &configs),
         Suite::Quick => patterns(args, &variants, &configs),
+        Suite::Year => crate::year::run(&variants, &config, args.days, args.json.as_deref()),
     }
 }
 
@@ -142,6 +143,8 @@ fn scenarios_of(v: &Variant, seeds: u64) -> Vec<Scenario> {
                     duration_s: WARM_SOAK_S + DEFLATION_STOP_S + FLEET_LIMIT_S + 120.0,
                     faults: deflation_faults(wheels, fraction),
                     road_class: None,
+                    tyres: None,
+                    clock_start_s: 0.0,
                 },
             });
         }

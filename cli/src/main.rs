@@ -22,6 +22,7 @@ mod replay_cmd;
 mod report;
 mod simulate_cmd;
 mod soak;
+mod year;
 
 /// Indirect tyre-pressure and suspension fault detection.
 #[derive(Debug, Parser)]

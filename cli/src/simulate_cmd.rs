@@ -170,6 +170,8 @@ pub fn run(args: SimulateArgs) -> Result<(), String> {
         duration_s,
         faults,
         road_class,
+        tyres: None,
+        clock_start_s: 0.0,
     })
     .map_err(|e| e.to_string())?;
     let mut encoder = match args.format.as_str() {

@@ -90,6 +90,8 @@ impl SimSpec {
             duration_s: self.duration_s,
             faults,
             road_class,
+            tyres: None,
+            clock_start_s: 0.0,
         })
     }
 }

@@ -29,6 +29,7 @@ mod cycle;
 mod faults;
 pub mod fleet;
 pub mod harness;
+pub mod life;
 pub mod procedure;
 mod recording;
 pub mod rig;
@@ -50,7 +51,7 @@ pub use itpms_core::{
 pub use recording::Recording;
 pub use rng::Stream;
 pub use road::{Feature, GRID_STEP_M, Road, Surface, TrackPair};
-pub use sim::{STEP_S, SimConfig, Simulator, Tick, Truth};
+pub use sim::{STEP_S, SimConfig, Simulator, TREAD_STIFFNESS_PER_MM, Tick, Truth, TyreCondition};
 pub use tyre_wheel::WheelRotation;
 
 /// Errors of the simulator.

@@ -93,6 +93,8 @@ pub fn r141(vehicle: &VehicleDescription, seed: u64) -> Vec<RegulationTest> {
         duration_s,
         faults,
         road_class: None,
+        tyres: None,
+        clock_start_s: 0.0,
     };
     for (i, w) in Wheel::ALL.into_iter().enumerate() {
         tests.push(RegulationTest {
@@ -163,6 +165,8 @@ pub fn fmvss138(vehicle: &VehicleDescription, seed: u64) -> Vec<RegulationTest> 
                     duration_s: WARM_SOAK_S + DEFLATION_STOP_S + 1500.0,
                     faults: deflation_faults(wheels, fraction),
                     road_class: None,
+                    tyres: None,
+                    clock_start_s: 0.0,
                 },
             }
         })

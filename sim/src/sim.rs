@@ -51,7 +51,34 @@ pub struct SimConfig {
     pub faults: Vec<Fault>,
     /// One road class for the whole drive instead of the cycle's mix.
     pub road_class: Option<RoadClass>,
+    /// The tyres as the drive finds them (months of wear and weather, the tyre shop's
+    /// work); `None`: new tyres at placard, each with its manufacturing spread drawn from
+    /// the seed.
+    pub tyres: Option<TyreCondition>,
+    /// The bus clock at the start of the run, s: 0, or where the car's clock stands when a
+    /// drive of a longer life starts (every timestamp the run gives is this much later).
+    pub clock_start_s: f64,
 }
+
+/// The tyres' condition when a drive starts: what months of driving, the weather and the
+/// tyre shop left (see `itpms_sim::life`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TyreCondition {
+    /// Each tyre's cold gauge pressure at the drive's ambient temperature, kPa.
+    pub cold_pressure_kpa: PerWheel<f64>,
+    /// Each tyre's own radius scale: its manufacturing spread (1 = nominal).
+    pub radius_scale: PerWheel<f64>,
+    /// Tread worn off each tyre since it was new, mm: the rolling radius is that much
+    /// smaller, and the tyre stiffer (`TREAD_STIFFNESS_PER_MM`).
+    pub tread_worn_mm: PerWheel<f64>,
+    /// A change of each wheel's rolling radius that is not the tyre's wear or air, mm: snow
+    /// chains (about +10), a compact spare (a few percent smaller).
+    pub radius_offset_mm: PerWheel<f64>,
+}
+
+/// The rise of a tyre's vertical stiffness per mm of tread worn (a new tread of 8 mm is
+/// about a tenth of the tyre's vertical compliance).
+pub const TREAD_STIFFNESS_PER_MM: f64 = 0.012;
 
 impl SimConfig {
     /// The default vehicle on `cycle` for `duration_s` with seed `seed` and no faults.
@@ -63,6 +90,8 @@ impl SimConfig {
             duration_s,
             faults: Vec::new(),
             road_class: None,
+            tyres: None,
+            clock_start_s: 0.0,
         }
     }
 
@@ -190,6 +219,10 @@ pub struct Simulator {
     corners: PerWheel<Corner>,
     wheels: PerWheel<WheelRotation>,
     radius_scale: PerWheel<f64>,
+    /// Tread worn off each tyre, m.
+    tread_worn_m: PerWheel<f64>,
+    /// Radius changes that are neither wear nor air (chains, a compact spare), m.
+    radius_offset_m: PerWheel<f64>,
     tyre_rng: Stream,
     cold_pressure_pa: PerWheel<f64>,
     temp_rise_k: PerWheel<f64>,
@@ -257,6 +290,12 @@ impl Simulator {
                 cfg.duration_s
             )));
         }
+        if !(cfg.clock_start_s.is_finite() && cfg.clock_start_s >= 0.0) {
+            return Err(SimError::Spec(format!(
+                "clock start {} s must be a finite number of zero or more",
+                cfg.clock_start_s
+            )));
+        }
         let v = &cfg.vehicle;
         let seed = cfg.seed;
         let tyre_for = |axle: Axle| -> Result<Tyre, SimError> {
@@ -266,7 +305,8 @@ impl Simulator {
         };
         let tyres = [tyre_for(Axle::Front)?, tyre_for(Axle::Rear)?];
         let mut tyre_rng = Stream::new(seed, 10);
-        let radius_scale = PerWheel::from_fn(|_| 1.0 + v.tyre_radius_spread * tyre_rng.normal());
+        let mut radius_scale =
+            PerWheel::from_fn(|_| 1.0 + v.tyre_radius_spread * tyre_rng.normal());
         let mut wheel_rng = Stream::new(seed, 11);
         let wheels = PerWheel::from_fn(|_| {
             WheelRotation::new(
@@ -292,6 +332,32 @@ impl Simulator {
                 v.rear.placard_pressure_kpa * 1e3
             }
         });
+        let mut cold = placard;
+        let (mut tread_worn_m, mut radius_offset_m) = (PerWheel::splat(0.0), PerWheel::splat(0.0));
+        if let Some(c) = &cfg.tyres {
+            for w in Wheel::ALL {
+                // Comparisons are false for NaN: a NaN is refused too.
+                let good = c.cold_pressure_kpa[w] > 0.0
+                    && c.cold_pressure_kpa[w] < 1e4
+                    && c.radius_scale[w] > 0.5
+                    && c.radius_scale[w] < 2.0
+                    && (0.0..=12.0).contains(&c.tread_worn_mm[w])
+                    && c.radius_offset_mm[w].abs() <= 50.0;
+                if !good {
+                    return Err(SimError::Spec(format!(
+                        "tyre condition at {w}: pressure {} kPa, radius scale {}, tread worn {} mm, radius offset {} mm (a pressure above 0, a scale above 0.5, 0-12 mm worn, offsets within 50 mm)",
+                        c.cold_pressure_kpa[w],
+                        c.radius_scale[w],
+                        c.tread_worn_mm[w],
+                        c.radius_offset_mm[w]
+                    )));
+                }
+            }
+            cold = c.cold_pressure_kpa.map(|p| p * 1e3);
+            radius_scale = c.radius_scale;
+            tread_worn_m = c.tread_worn_mm.map(|mm| mm * 1e-3);
+            radius_offset_m = c.radius_offset_mm.map(|mm| mm * 1e-3);
+        }
         // Placeholders: `refresh_models(true)` below builds every corner from the vehicle.
         let placeholder = QuarterCarParams::default();
         let default_model = DiscreteCorner::new(placeholder, STEP_S)?;
@@ -315,8 +381,10 @@ impl Simulator {
             corners,
             wheels,
             radius_scale,
+            tread_worn_m,
+            radius_offset_m,
             tyre_rng,
-            cold_pressure_pa: placard,
+            cold_pressure_pa: cold,
             temp_rise_k: PerWheel::splat(0.0),
             payloads: vec![Payload {
                 mass_kg: 75.0,
@@ -352,7 +420,7 @@ impl Simulator {
                 time_s: 0.0,
                 distance_m: 0.0,
                 speed_mps: 0.0,
-                pressure_kpa: placard.map(|p| p / 1e3),
+                pressure_kpa: cold.map(|p| p / 1e3),
                 placard_kpa: placard.map(|p| p / 1e3),
                 air_loss: PerWheel::splat(0.0),
                 tyre_stiffness_n_per_m: PerWheel::splat(0.0),
@@ -473,7 +541,8 @@ impl Simulator {
             let axle = if axle_of(w) == 0 { &v.front } else { &v.rear };
             let p = self.pressure_pa(w);
             let tyre = self.tyres.get(axle_of(w)).copied();
-            let kt = tyre.map_or(f64::NAN, |t| t.vertical_stiffness_n_per_m(p));
+            let kt = tyre.map_or(f64::NAN, |t| t.vertical_stiffness_n_per_m(p))
+                * (1.0 + TREAD_STIFFNESS_PER_MM * self.tread_worn_m[w] * 1e3);
             let (ks_f, bs_f) = self.suspension_factors(w);
             let want = QuarterCarParams {
                 ms_kg: masses[w],
@@ -594,12 +663,16 @@ impl Simulator {
                     self.truth.added_load_kg += on_hitch;
                 }
                 FaultKind::Reset => {
+                    self.cold_pressure_pa = self.truth.placard_kpa.map(|p| p * 1e3);
                     self.reinflated_at_s = self.t;
                     self.truth.reset = true;
                 }
                 FaultKind::TyreChange(wheels) => {
                     for w in wheels.iter() {
                         self.radius_scale[w] = 1.0 + v.tyre_radius_spread * self.tyre_rng.normal();
+                        self.tread_worn_m[w] = 0.0;
+                        self.cold_pressure_pa[w] = self.truth.placard_kpa[w] * 1e3;
+                        self.radius_offset_m[w] = 0.0;
                         self.temp_rise_k[w] = 0.0;
                     }
                     self.reinflated_at_s = self.t;
@@ -875,7 +948,8 @@ impl Simulator {
             };
             let tyre = self.tyres.get(axle_of(w));
             let r0 = tyre.map_or(f64::NAN, |t| t.params().unloaded_radius_m);
-            let spread = r0 * (self.radius_scale[w] - 1.0);
+            let spread =
+                r0 * (self.radius_scale[w] - 1.0) - self.tread_worn_m[w] + self.radius_offset_m[w];
             let runout = veh.tyre_runout_m / r0;
             let re = tyre.map_or(f64::NAN, |t| t.effective_rolling_radius_m(p, load)) + spread;
             // Slip builds up over the tyre's relaxation length, so it follows the load
@@ -893,7 +967,7 @@ impl Simulator {
             // Road texture pushes the contact patch: torque = r Fz dz/ds.
             let torque = if ground > 0.5 { re * load * slope } else { 0.0 };
             let teeth = &mut self.teeth[w];
-            wheel.step(self.t, omega_kin, torque, teeth);
+            wheel.step(self.t + self.cfg.clock_start_s, omega_kin, torque, teeth);
             self.truth.rolling_radius_m[w] = re;
             self.truth.pressure_kpa[w] = p / 1e3;
         }
@@ -1084,7 +1158,7 @@ impl Simulator {
             wheel_speed[w] = self.faulted(SensorId::WheelSpeed(w), quantised, 80.0);
             self.fault_high_rate(w, wheel_speed[w]);
         }
-        let shift = self.clock_shift_s(now);
+        let shift = self.clock_shift_s(now) + self.cfg.clock_start_s;
         // Vehicle reference speed from the non-driven wheels.
         let reference = match veh.drive {
             DrivenAxle::Front => [Wheel::RL, Wheel::RR],

@@ -1,0 +1,311 @@
+//! `itpms evaluate --suite year`: each fleet vehicle lives a simulated year of drives
+//! (`itpms_sim::life`), with the supervisor stored in snapshot slots at every ignition off
+//! and restored at the next start, as in a car.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use itpms_core::{PerWheel, Wheel};
+use itpms_detectors::{Config, Registry};
+use itpms_sim::fleet::Variant;
+use itpms_sim::life::{Climate, Leak, Life, LifeParams, PlannedDrive};
+use itpms_sim::{Simulator, Stream};
+use itpms_supervisor::{SnapshotSlots, Stored};
+use serde::Serialize;
+
+use crate::fleet_cmd::progress;
+use itpms_sim::harness::par_map;
+
+/// The driving time within which the tell-tale must light after a tyre passes 20 % (UN R141
+/// diffusion test: 60 min of driving), s.
+const LIMIT_AFTER_20_S: f64 = 3600.0;
+
+/// A lamp event: when, what was named, and the true losses then.
+#[derive(Clone, Debug, Serialize)]
+pub struct LampEvent {
+    /// Days since the life began.
+    pub t_days: f64,
+    /// The wheels the finding named.
+    pub wheels: Vec<String>,
+    /// The finding's kind.
+    pub kind: String,
+    /// Each tyre's loss against its cold pressure at the last reset, %.
+    pub true_loss_pct: BTreeMap<String, f64>,
+    /// Whether every tyre was within 10 % of its reset pressure (a false alarm).
+    pub false_alarm: bool,
+    /// The detectors whose evidence was for the finding.
+    pub contributors: Vec<String>,
+    /// Driving hours since the last reset.
+    pub since_reset_h: f64,
+}
+
+/// One vehicle's year.
+#[derive(Clone, Debug, Serialize)]
+pub struct YearVehicle {
+    /// The fleet variant.
+    pub variant: String,
+    /// Drives.
+    pub drives: u64,
+    /// Driving hours.
+    pub driving_h: f64,
+    /// Simulated hours (the drives; the parking is a jump).
+    pub simulated_h: f64,
+    /// The lamp events.
+    pub lamp_events: Vec<LampEvent>,
+    /// Lamp events while every tyre was within 10 % of its reset pressure.
+    pub false_alarms: usize,
+    /// Losses missed: a tyre 25 % below its reset pressure with the lamp off, or 20 %
+    /// below for more than the regulation's driving time.
+    pub missed_losses: usize,
+    /// Driving hours with the malfunction indication lit.
+    pub malfunction_h: f64,
+    /// Restores of the stored state that failed.
+    pub restore_failures: usize,
+    /// The largest loss of any tyre, against its reset pressure, with the lamp off, %.
+    pub worst_unwarned_loss_pct: f64,
+    /// The services done, by kind.
+    pub services: BTreeMap<String, usize>,
+}
+
+/// Two slots in memory: the ECU's NVM blocks.
+#[derive(Default)]
+struct Nvm([Vec<u8>; 2]);
+
+impl itpms_supervisor::snapshot::SlotStorage for Nvm {
+    type Error = std::convert::Infallible;
+    fn read_slot(&mut self, index: usize, out: &mut Vec<u8>) -> Result<(), Self::Error> {
+        out.clear();
+        if let Some(s) = self.0.get(index) {
+            out.extend_from_slice(s);
+        }
+        Ok(())
+    }
+    fn write_slot(&mut self, index: usize, bytes: &[u8]) -> Result<(), Self::Error> {
+        if let Some(s) = self.0.get_mut(index) {
+            *s = bytes.to_vec();
+        }
+        Ok(())
+    }
+}
+
+/// The year of fleet variant `v`: its climate and leak drawn from `seed`.
+pub fn life_params(v: &Variant, seed: u64, days: f64) -> LifeParams {
+    let mut rng = Stream::new(seed, 77);
+    let climate = [Climate::TEMPERATE, Climate::COLD, Climate::WARM]
+        .get(v.number % 3)
+        .copied()
+        .unwrap_or(Climate::TEMPERATE);
+    let winter_tyres =
+        climate == Climate::COLD || (climate == Climate::TEMPERATE && v.number.is_multiple_of(2));
+    let wheel = Wheel::ALL
+        .get((rng.uniform(0.0, 4.0) as usize).min(3))
+        .copied()
+        .unwrap_or(Wheel::FL);
+    LifeParams {
+        vehicle: v.vehicle.clone(),
+        seed,
+        days,
+        start_day_of_year: rng.uniform(0.0, 365.0).floor(),
+        climate,
+        diffusion_per_month: (0.01, 0.03),
+        leak: Some(Leak {
+            wheel,
+            per_week: rng.uniform(0.03, 0.10),
+            from_day: rng.uniform(0.2, 0.7) * days,
+        }),
+        winter_tyres,
+        km_per_mm_driven: rng.uniform(8_000.0, 15_000.0) / 1.75,
+    }
+}
+
+/// What the tyres are like at the start of `drive`, and whether the compact spare's corner
+/// is the only one named (allowed: the spare is not the tyre reset).
+fn judge(drive: &PlannedDrive, wheels: &[Wheel]) -> (PerWheel<f64>, bool) {
+    let loss = drive.loss();
+    let within = Wheel::ALL.into_iter().all(|w| loss[w] < 0.10);
+    let only_spare = drive.spare.is_some() && wheels.iter().all(|w| Some(*w) == drive.spare);
+    (loss, within && !only_spare)
+}
+
+/// Lives one vehicle's year.
+pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehicle, String> {
+    let config = config
+        .clone()
+        .with_vehicle(v.vehicle.clone())
+        .map_err(|e| e.to_string())?;
+    let registry = Registry::builtin();
+    let mut slots = SnapshotSlots::new(Nvm::default());
+    let mut life = Life::new(params);
+    let mut out = YearVehicle {
+        variant: format!("{} ({})", v.number, v.segment),
+        drives: 0,
+        driving_h: 0.0,
+        simulated_h: 0.0,
+        lamp_events: Vec::new(),
+        false_alarms: 0,
+        missed_losses: 0,
+        malfunction_h: 0.0,
+        restore_failures: 0,
+        worst_unwarned_loss_pct: 0.0,
+        services: BTreeMap::new(),
+    };
+    // Driving time with a tyre past 20 % and the lamp off, s; whether this loss was counted.
+    let mut past_20_s = 0.0;
+    let mut since_reset_s = 0.0;
+    let names = config
+        .build(&registry)
+        .map_err(|e| e.to_string())?
+        .detector_names();
+    let mut missed_counted = false;
+    while let Some(drive) = life.next_drive() {
+        out.drives += 1;
+        for s in &drive.service {
+            *out.services.entry(s.name().to_string()).or_default() += 1;
+        }
+        let mut supervisor = config.build(&registry).map_err(|e| e.to_string())?;
+        match slots.load() {
+            Ok(Stored::Snapshot(bytes)) => {
+                if supervisor.restore(&bytes).is_err() {
+                    out.restore_failures += 1;
+                }
+            }
+            Ok(Stored::Empty) => {}
+            Ok(Stored::Damaged) | Err(_) => out.restore_failures += 1,
+        }
+        if drive.service.iter().any(|s| s.resets()) {
+            supervisor.reset();
+            past_20_s = 0.0;
+            since_reset_s = 0.0;
+            missed_counted = false;
+        }
+        let (loss, _) = judge(&drive, &[]);
+        let worst = Wheel::ALL
+            .into_iter()
+            .map(|w| loss[w])
+            .fold(0.0_f64, f64::max);
+        let lit_before = supervisor.diagnosis().tell_tale;
+        let mut sim = Simulator::new(drive.config.clone()).map_err(|e| e.to_string())?;
+        let (mut driving_s, mut distance_m, mut lamp_seen) = (0.0, 0.0, lit_before);
+        let mut last_driving = 0.0;
+        while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
+            supervisor.update(&tick.sample);
+            let dt = tick.truth.driving_time_s - last_driving;
+            last_driving = tick.truth.driving_time_s;
+            driving_s = tick.truth.driving_time_s;
+            distance_m = tick.truth.distance_m;
+            let d = supervisor.diagnosis();
+            if d.malfunction {
+                out.malfunction_h += dt / 3600.0;
+            }
+            if d.tell_tale && !lamp_seen {
+                lamp_seen = true;
+                let wheels: Vec<Wheel> = d
+                    .finding
+                    .map(|f| f.wheels.iter().collect())
+                    .unwrap_or_default();
+                let (loss, false_alarm) = judge(&drive, &wheels);
+                out.false_alarms += usize::from(false_alarm);
+                out.lamp_events.push(LampEvent {
+                    t_days: (drive.start_s + tick.truth.time_s) / 86_400.0,
+                    wheels: wheels.iter().map(|w| w.to_string()).collect(),
+                    kind: d.finding.map_or("none".into(), |f| f.kind.to_string()),
+                    true_loss_pct: Wheel::ALL
+                        .into_iter()
+                        .map(|w| (w.to_string(), (100.0 * loss[w] * 10.0).round() / 10.0))
+                        .collect(),
+                    false_alarm,
+                    contributors: d
+                        .contributions
+                        .iter()
+                        .filter(|c| c.evidence > 0.0)
+                        .filter_map(|c| names.get(c.detector).cloned())
+                        .collect(),
+                    since_reset_h: (since_reset_s + driving_s) / 3600.0,
+                });
+            }
+            if !lamp_seen && worst >= 0.20 {
+                past_20_s += dt;
+            }
+        }
+        if !lamp_seen {
+            out.worst_unwarned_loss_pct = out.worst_unwarned_loss_pct.max(100.0 * worst);
+            if !missed_counted && (worst >= 0.25 || past_20_s > LIMIT_AFTER_20_S) {
+                out.missed_losses += 1;
+                missed_counted = true;
+            }
+        }
+        out.driving_h += driving_s / 3600.0;
+        since_reset_s += driving_s;
+        out.simulated_h += drive.config.duration_s / 3600.0;
+        let lamp_now = supervisor.diagnosis().tell_tale;
+        // Ignition off: the state is stored.
+        slots
+            .store(&supervisor.snapshot())
+            .map_err(|e| e.to_string())?;
+        life.finish_drive(&drive, distance_m, lamp_now);
+    }
+    Ok(out)
+}
+
+/// Runs the year suite over `variants`, prints the figures per vehicle and writes the JSON.
+pub fn run(
+    variants: &[Variant],
+    config: &Config,
+    days: f64,
+    json: Option<&Path>,
+) -> Result<(), String> {
+    let bar = progress(variants.len(), "vehicle-years")?;
+    let started = std::time::Instant::now();
+    let results = par_map(variants, |v| {
+        let r = live(v, config, life_params(v, 90_000 + v.number as u64, days));
+        bar.inc(1);
+        r
+    });
+    bar.finish_and_clear();
+    let vehicles: Vec<YearVehicle> = results.into_iter().collect::<Result<_, _>>()?;
+    println!(
+        "itpms evaluate --suite year: {} vehicles, {days:.0} days each, {:.0} s",
+        vehicles.len(),
+        started.elapsed().as_secs_f64()
+    );
+    println!(
+        "  {:<22} {:>6} {:>9} {:>6} {:>6} {:>6} {:>8} {:>8}",
+        "variant", "drives", "driving h", "lamps", "false", "missed", "worst %", "malf. h"
+    );
+    for v in &vehicles {
+        println!(
+            "  {:<22} {:>6} {:>9.1} {:>6} {:>6} {:>6} {:>8.1} {:>8.3}",
+            v.variant,
+            v.drives,
+            v.driving_h,
+            v.lamp_events.len(),
+            v.false_alarms,
+            v.missed_losses,
+            v.worst_unwarned_loss_pct,
+            v.malfunction_h
+        );
+        for e in &v.lamp_events {
+            let losses: Vec<String> = e
+                .true_loss_pct
+                .iter()
+                .map(|(w, l)| format!("{w} {l:.1}"))
+                .collect();
+            println!(
+                "      day {:6.1} ({:.1} h after the reset): {} {} by {} (true loss %: {}){}",
+                e.t_days,
+                e.since_reset_h,
+                e.kind,
+                e.wheels.join("+"),
+                e.contributors.join(", "),
+                losses.join(", "),
+                if e.false_alarm { "  FALSE ALARM" } else { "" }
+            );
+        }
+    }
+    if let Some(path) = json {
+        let report = serde_json::json!({"suite": "year", "vehicles": vehicles});
+        let text = serde_json::to_string_pretty(&report).map_err(|e| e.to_string())?;
+        std::fs::write(path, text).map_err(|e| format!("{}: {e}", path.display()))?;
+    }
+    Ok(())
+}
