@@ -60,7 +60,12 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "H", default_value_t = 1000.0)]
     pub hours: f64,
     /// Days each vehicle lives (year suite).
-    #[arg(long, value_name = "D", default_value_t = 365.0)]
+    #[arg(
+        long,
+        value_name = "D",
+        default_value_t = 365.0,
+        allow_negative_numbers = true
+    )]
     pub days: f64,
     /// Write the figures as JSON to this file.
     #[arg(long, value_name = "OUT.json")]

@@ -148,3 +148,46 @@ fn an_unknown_detector_is_named() {
         "{err}"
     );
 }
+
+#[test]
+fn the_year_suite_lives_days_of_drives_and_writes_its_json() {
+    let json = temp("year.json");
+    let o = itpms(&[
+        "evaluate",
+        "--suite",
+        "year",
+        "--vehicles",
+        "0",
+        "--days",
+        "3",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    println!("{stdout}");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(doc["suite"], "year");
+    let v = &doc["vehicles"][0];
+    for key in [
+        "variant",
+        "drives",
+        "driving_h",
+        "lamp_events",
+        "false_alarms",
+        "missed_losses",
+        "malfunction_h",
+        "restore_failures",
+        "worst_unwarned_loss_pct",
+    ] {
+        assert!(!v[key].is_null(), "{key} in {v}");
+    }
+    // Three days are a handful of drives, each restored from the last one's snapshot.
+    assert!(v["drives"].as_u64().unwrap() >= 2, "{v}");
+    assert_eq!(v["restore_failures"], 0);
+    assert!(v["driving_h"].as_f64().unwrap() > 0.3, "{v}");
+    let bad = itpms(&["evaluate", "--suite", "year", "--days", "0"]);
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--days"));
+}
