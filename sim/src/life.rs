@@ -356,8 +356,9 @@ impl Life {
                 return false;
             }
             self.weather_k = self.p.climate.weather_k * self.rng.normal();
-            let doy = (self.p.start_day_of_year as u32 + self.day) % 7;
-            let workday = doy < 5;
+            // Day 0 of the year is taken as a Monday.
+            let weekday = (self.p.start_day_of_year as u32 + self.day) % 7;
+            let workday = weekday < 5;
             let r = &mut self.rng;
             let mut drives = Vec::new();
             if workday && r.uniform(0.0, 1.0) < 0.8 {
@@ -403,7 +404,6 @@ impl Life {
                 d.0 = d.0.max(end + 600.0).clamp(0.0, DAY_S - d.2 - 60.0);
                 end = d.0 + d.2;
             }
-            drives.retain(|d| d.0 >= 0.0);
             drives.reverse();
             self.today = drives;
             self.plan_services();
