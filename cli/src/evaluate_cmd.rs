@@ -748,15 +748,10 @@ pub(crate) fn decision_threshold(config: &Config) -> f64 {
 pub fn run(args: EvaluateArgs) -> Result<(), String> {
     let mut config = crate::regulation_cmd::load_config(args.config.as_deref())?;
     filter_detectors(&mut config, &args.detectors)?;
-    if args.suite == Suite::Year {
-        if !(args.days.is_finite() && args.days > 0.0) {
-            return Err(format!("--days {}: a number of days above 0", args.days));
-        }
-        let variants = crate::fleet_cmd::variants(args.vehicles.as_deref())?;
-        return crate::year::run(&variants, &config, args.days, args.json.as_deref());
-    }
-    crate::fleet_cmd::vehicles_need_fleet(args.vehicles.as_deref(), args.fleet)?;
-    if args.fleet {
+    // The year suite lives on the fleet's vehicles.
+    let fleet = args.fleet || args.suite == Suite::Year;
+    crate::fleet_cmd::vehicles_need_fleet(args.vehicles.as_deref(), fleet)?;
+    if fleet {
         return crate::fleet_eval::run(&args, config);
     }
     // One description of the car, for the simulator and the detectors alike.

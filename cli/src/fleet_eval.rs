@@ -93,7 +93,7 @@ pub fn run(args: &EvaluateArgs, config: Config) -> Result<(), String> {
         Suite::Soak => soak(args, &variants, &configs),
         Suite::Full => crate::fleet_full::run(args, &variants, &configs),
         Suite::Quick => patterns(args, &variants, &configs),
-        Suite::Year => crate::year::run(&variants, &config, args.days, args.json.as_deref()),
+        Suite::Year => crate::year::run(&variants, &configs, args.days, args.json.as_deref()),
     }
 }
 

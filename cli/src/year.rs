@@ -127,12 +127,8 @@ fn judge(drive: &PlannedDrive, wheels: &[Wheel]) -> (PerWheel<f64>, bool) {
     (loss, within && !only_spare)
 }
 
-/// Lives one vehicle's year.
+/// Lives one vehicle's year, `config` describing the vehicle.
 pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehicle, String> {
-    let config = config
-        .clone()
-        .with_vehicle(v.vehicle.clone())
-        .map_err(|e| e.to_string())?;
     let registry = Registry::builtin();
     let mut slots = SnapshotSlots::new(Nvm::default());
     let mut life = Life::new(params);
@@ -207,19 +203,14 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
                 out.false_alarms += usize::from(false_alarm);
                 out.lamp_events.push(LampEvent {
                     t_days: (drive.start_s + tick.truth.time_s) / 86_400.0,
-                    wheels: wheels.iter().map(|w| w.to_string()).collect(),
+                    wheels: itpms_replay::wheels_of(d),
                     kind: d.finding.map_or("none".into(), |f| f.kind.to_string()),
                     true_loss_pct: Wheel::ALL
                         .into_iter()
                         .map(|w| (w.to_string(), (100.0 * loss[w] * 10.0).round() / 10.0))
                         .collect(),
                     false_alarm,
-                    contributors: d
-                        .contributions
-                        .iter()
-                        .filter(|c| c.evidence > 0.0)
-                        .filter_map(|c| names.get(c.detector).cloned())
-                        .collect(),
+                    contributors: itpms_replay::contributors(d, &names),
                     since_reset_h: (since_reset_s + driving_s) / 3600.0,
                 });
             }
@@ -247,16 +238,21 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
     Ok(out)
 }
 
-/// Runs the year suite over `variants`, prints the figures per vehicle and writes the JSON.
+/// Runs the year suite over `variants` (each with its configuration in `configs`), prints
+/// the figures per vehicle and writes the JSON.
 pub fn run(
     variants: &[Variant],
-    config: &Config,
+    configs: &[Config],
     days: f64,
     json: Option<&Path>,
 ) -> Result<(), String> {
+    if !(days.is_finite() && days > 0.0) {
+        return Err(format!("--days {days}: a number of days above 0"));
+    }
     let bar = progress(variants.len(), "vehicle-years")?;
     let started = std::time::Instant::now();
-    let results = par_map(variants, |v| {
+    let jobs: Vec<(&Variant, &Config)> = variants.iter().zip(configs).collect();
+    let results = par_map(&jobs, |&(v, config)| {
         let r = live(v, config, life_params(v, 90_000 + v.number as u64, days));
         bar.inc(1);
         r

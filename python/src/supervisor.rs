@@ -84,8 +84,7 @@ fn diagnosis_dict<'py>(
         Some(f) => {
             let fd = PyDict::new(py);
             fd.set_item("kind", f.kind.name())?;
-            let wheels: Vec<String> = f.wheels.iter().map(|w| w.to_string()).collect();
-            fd.set_item("wheels", wheels)?;
+            fd.set_item("wheels", itpms_replay::wheels_of(d))?;
             fd.set_item("confidence", f.confidence)?;
             fd.set_item("since_s", f.since_s)?;
             let pct = |m: f64| (!m.is_nan()).then_some(-100.0 * m);
@@ -97,13 +96,7 @@ fn diagnosis_dict<'py>(
         }
     };
     out.set_item("finding", finding)?;
-    let contributors: Vec<&str> = d
-        .contributions
-        .iter()
-        .filter(|c| c.evidence > 0.0)
-        .filter_map(|c| names.get(c.detector).map(String::as_str))
-        .collect();
-    out.set_item("contributors", contributors)?;
+    out.set_item("contributors", itpms_replay::contributors(d, names))?;
     Ok(out)
 }
 

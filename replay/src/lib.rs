@@ -44,7 +44,7 @@ mod state;
 
 pub use availability::{Availability, Change, Status};
 pub use drive::{LogDrive, LogStats, sample_builder};
-pub use session::{DiagnosisChange, Event, Replay, StatusChange};
+pub use session::{DiagnosisChange, Event, Replay, StatusChange, contributors, wheels_of};
 pub use simulated::{CANDUMP_EPOCH_S, drive, write_log};
 pub use state::{restore_state, store_state};
 

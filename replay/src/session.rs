@@ -90,10 +90,21 @@ fn signature(d: &Diagnosis, lost: u32) -> Signature {
     )
 }
 
-fn wheels_of(d: &Diagnosis) -> Vec<String> {
+/// The wheels a diagnosis's finding names (`fl`, `fr`, `rl`, `rr`), none without a finding.
+pub fn wheels_of(d: &Diagnosis) -> Vec<String> {
     d.finding
         .map(|f| f.wheels.iter().map(|w: Wheel| w.to_string()).collect())
         .unwrap_or_default()
+}
+
+/// The detectors whose evidence is for a diagnosis's finding, by name (`names` in the
+/// supervisor's detector order).
+pub fn contributors(d: &Diagnosis, names: &[String]) -> Vec<String> {
+    d.contributions
+        .iter()
+        .filter(|c| c.evidence > 0.0)
+        .filter_map(|c| names.get(c.detector).cloned())
+        .collect()
 }
 
 /// A supervisor replaying a drive: each sample in, the changes out, the summary at the end.
@@ -186,12 +197,7 @@ impl Replay {
         if d.malfunction && self.malfunction_at.is_none() {
             self.malfunction_at = Some(d.time_s);
         }
-        let contributors = d
-            .contributions
-            .iter()
-            .filter(|c| c.evidence > 0.0)
-            .filter_map(|c| self.names.get(c.detector).cloned())
-            .collect();
+        let contributors = contributors(d, &self.names);
         let why = if d.malfunction {
             Availability::why(&d.contributions, &self.names)
         } else {

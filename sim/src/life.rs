@@ -16,13 +16,12 @@
 
 use core::f64::consts::PI;
 
+use itpms_core::model::gauge_pressure_at_temperature;
 use itpms_core::{Axle, DrivenAxle, PerWheel, VehicleDescription, Wheel};
 
 use crate::rng::Stream;
 use crate::{Cycle, SimConfig, TyreCondition};
 
-/// Atmospheric pressure, kPa.
-const ATM_KPA: f64 = 101.325;
 /// The temperature at which a tyre's air is held, K.
 const T_REF_K: f64 = 293.15;
 /// A day, s.
@@ -141,7 +140,7 @@ pub enum Service {
     /// A new tyre on one corner (the old one could not be repaired), with a reset.
     NewTyre(Wheel),
     /// A worn-out axle pair replaced by new tyres, with a reset.
-    NewPair(u8),
+    NewPair(Axle),
     /// The compact spare fitted on one corner, in place of a leaking tyre.
     CompactSpare(Wheel),
     /// The repaired tyre back on its corner, at placard, with a reset.
@@ -241,14 +240,6 @@ pub struct Life {
     chains_left: u32,
 }
 
-fn placard(v: &VehicleDescription, w: Wheel) -> f64 {
-    if w.axle() == Axle::Front {
-        v.front.placard_pressure_kpa
-    } else {
-        v.rear.placard_pressure_kpa
-    }
-}
-
 impl Life {
     /// A life from `p`; the tyres are at placard and reset on the first day, worn by 0-3 mm.
     pub fn new(p: LifeParams) -> Self {
@@ -313,7 +304,7 @@ impl Life {
     }
 
     fn cold_of(u: &Unit, t_k: f64) -> f64 {
-        (u.gauge_ref_kpa + ATM_KPA) * t_k / T_REF_K - ATM_KPA
+        1e-3 * gauge_pressure_at_temperature(1e3 * u.gauge_ref_kpa, T_REF_K, t_k)
     }
 
     fn cold(&self, t_k: f64) -> PerWheel<f64> {
@@ -324,9 +315,10 @@ impl Life {
         let target = if self.spare.is_some_and(|(s, _, _)| s == w) {
             SPARE_PLACARD_KPA
         } else {
-            placard(&self.p.vehicle, w)
+            self.p.vehicle.axle(w.axle()).placard_pressure_kpa
         };
-        self.fitted[w].gauge_ref_kpa = (target + ATM_KPA) * T_REF_K / t_k - ATM_KPA;
+        self.fitted[w].gauge_ref_kpa =
+            1e-3 * gauge_pressure_at_temperature(1e3 * target, t_k, T_REF_K);
     }
 
     fn inflate_all(&mut self, t_k: f64) {
@@ -485,7 +477,7 @@ impl Life {
         let r0_mm = 1e3 * vehicle.nominal_rolling_radius_m();
         let driven = |w: Wheel| match vehicle.drive {
             DrivenAxle::Front => w.axle() == Axle::Front,
-            DrivenAxle::Rear => !(w.axle() == Axle::Front),
+            DrivenAxle::Rear => w.axle() == Axle::Rear,
             DrivenAxle::All => w.axle() == Axle::Front,
         };
         let spare = self.spare.map(|(w, _, _)| w);
@@ -554,7 +546,7 @@ impl Life {
             }
             Service::NewPair(axle) => {
                 for w in Wheel::ALL {
-                    if u8::from(!(w.axle() == Axle::Front)) == axle {
+                    if w.axle() == axle {
                         self.fitted[w].radius_scale =
                             1.0 + self.p.vehicle.tyre_radius_spread * self.rng.normal();
                         self.fitted[w].worn_mm = 0.0;
@@ -597,8 +589,8 @@ impl Life {
         for w in Wheel::ALL {
             let km_per_mm = match self.p.vehicle.drive {
                 DrivenAxle::All => rate * 1.3,
-                DrivenAxle::Front if (w.axle() == Axle::Front) => rate,
-                DrivenAxle::Rear if !(w.axle() == Axle::Front) => rate,
+                DrivenAxle::Front if w.axle() == Axle::Front => rate,
+                DrivenAxle::Rear if w.axle() == Axle::Rear => rate,
                 _ => rate * 1.75,
             };
             if self.spare.is_none_or(|(s, _, _)| s != w) {
@@ -608,10 +600,10 @@ impl Life {
         let end_s = planned.start_s + planned.config.duration_s;
         self.age(end_s - self.now_s);
         self.now_s = end_s;
-        for axle in 0..2u8 {
+        for axle in [Axle::Front, Axle::Rear] {
             let worn_out = Wheel::ALL
                 .into_iter()
-                .filter(|w| u8::from(!(w.axle() == Axle::Front)) == axle)
+                .filter(|w| w.axle() == axle)
                 .any(|w| self.fitted[w].worn_mm >= WORN_OUT_MM);
             if worn_out && self.spare.is_none() {
                 self.pending.push(Service::NewPair(axle));
