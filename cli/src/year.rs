@@ -7,10 +7,10 @@ use std::path::Path;
 
 use itpms_core::{PerWheel, Wheel};
 use itpms_detectors::{Config, Registry};
+use itpms_replay::Ecu;
+use itpms_sim::Stream;
 use itpms_sim::fleet::Variant;
 use itpms_sim::life::{Climate, Leak, Life, LifeParams, PlannedDrive};
-use itpms_sim::{Simulator, Stream};
-use itpms_supervisor::{SnapshotSlots, Stored};
 use serde::Serialize;
 
 use crate::fleet_cmd::progress;
@@ -67,27 +67,6 @@ pub struct YearVehicle {
     pub services: BTreeMap<String, usize>,
 }
 
-/// Two slots in memory: the ECU's NVM blocks.
-#[derive(Default)]
-struct Nvm([Vec<u8>; 2]);
-
-impl itpms_supervisor::snapshot::SlotStorage for Nvm {
-    type Error = std::convert::Infallible;
-    fn read_slot(&mut self, index: usize, out: &mut Vec<u8>) -> Result<(), Self::Error> {
-        out.clear();
-        if let Some(s) = self.0.get(index) {
-            out.extend_from_slice(s);
-        }
-        Ok(())
-    }
-    fn write_slot(&mut self, index: usize, bytes: &[u8]) -> Result<(), Self::Error> {
-        if let Some(s) = self.0.get_mut(index) {
-            *s = bytes.to_vec();
-        }
-        Ok(())
-    }
-}
-
 /// The year of fleet variant `v`: its climate and leak drawn from `seed`.
 pub fn life_params(v: &Variant, seed: u64, days: f64) -> LifeParams {
     let mut rng = Stream::new(seed, 77);
@@ -129,8 +108,7 @@ fn judge(drive: &PlannedDrive, wheels: &[Wheel]) -> (PerWheel<f64>, bool) {
 
 /// Lives one vehicle's year, `config` describing the vehicle.
 pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehicle, String> {
-    let registry = Registry::builtin();
-    let mut slots = SnapshotSlots::new(Nvm::default());
+    let mut ecu = Ecu::new(config.clone());
     let mut life = Life::new(params);
     let mut out = YearVehicle {
         variant: format!("{} ({})", v.number, v.segment),
@@ -149,27 +127,18 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
     let mut past_20_s = 0.0;
     let mut since_reset_s = 0.0;
     let names = config
-        .build(&registry)
+        .build(&Registry::builtin())
         .map_err(|e| e.to_string())?
         .detector_names();
     let mut missed_counted = false;
+    let mut lit = false;
     while let Some(drive) = life.next_drive() {
         out.drives += 1;
         for s in &drive.service {
             *out.services.entry(s.name().to_string()).or_default() += 1;
         }
-        let mut supervisor = config.build(&registry).map_err(|e| e.to_string())?;
-        match slots.load() {
-            Ok(Stored::Snapshot(bytes)) => {
-                if supervisor.restore(&bytes).is_err() {
-                    out.restore_failures += 1;
-                }
-            }
-            Ok(Stored::Empty) => {}
-            Ok(Stored::Damaged) | Err(_) => out.restore_failures += 1,
-        }
-        if drive.service.iter().any(|s| s.resets()) {
-            supervisor.reset();
+        let reset = drive.service.iter().any(|s| s.resets());
+        if reset {
             past_20_s = 0.0;
             since_reset_s = 0.0;
             missed_counted = false;
@@ -179,45 +148,43 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
             .into_iter()
             .map(|w| loss[w])
             .fold(0.0_f64, f64::max);
-        let lit_before = supervisor.diagnosis().tell_tale;
-        let mut sim = Simulator::new(drive.config.clone()).map_err(|e| e.to_string())?;
-        let (mut driving_s, mut distance_m, mut lamp_seen) = (0.0, 0.0, lit_before);
+        // The lamp as it was at the last ignition off (a reset puts it out).
+        let mut lamp_seen = lit && !reset;
         let mut last_driving = 0.0;
-        while let Some(tick) = sim.next_tick().map_err(|e| e.to_string())? {
-            supervisor.update(&tick.sample);
-            let dt = tick.truth.driving_time_s - last_driving;
-            last_driving = tick.truth.driving_time_s;
-            driving_s = tick.truth.driving_time_s;
-            distance_m = tick.truth.distance_m;
-            let d = supervisor.diagnosis();
-            if d.malfunction {
-                out.malfunction_h += dt / 3600.0;
-            }
-            if d.tell_tale && !lamp_seen {
-                lamp_seen = true;
-                let wheels: Vec<Wheel> = d
-                    .finding
-                    .map(|f| f.wheels.iter().collect())
-                    .unwrap_or_default();
-                let (loss, false_alarm) = judge(&drive, &wheels);
-                out.false_alarms += usize::from(false_alarm);
-                out.lamp_events.push(LampEvent {
-                    t_days: (drive.start_s + tick.truth.time_s) / 86_400.0,
-                    wheels: itpms_replay::wheels_of(d),
-                    kind: d.finding.map_or("none".into(), |f| f.kind.to_string()),
-                    true_loss_pct: Wheel::ALL
-                        .into_iter()
-                        .map(|w| (w.to_string(), (100.0 * loss[w] * 10.0).round() / 10.0))
-                        .collect(),
-                    false_alarm,
-                    contributors: itpms_replay::contributors(d, &names),
-                    since_reset_h: (since_reset_s + driving_s) / 3600.0,
-                });
-            }
-            if !lamp_seen && worst >= 0.20 {
-                past_20_s += dt;
-            }
-        }
+        let end = ecu
+            .drive(drive.config.clone(), reset, |tick, supervisor| {
+                let dt = tick.truth.driving_time_s - last_driving;
+                last_driving = tick.truth.driving_time_s;
+                let d = supervisor.diagnosis();
+                if d.malfunction {
+                    out.malfunction_h += dt / 3600.0;
+                }
+                if d.tell_tale && !lamp_seen {
+                    lamp_seen = true;
+                    let wheels: Vec<Wheel> = d
+                        .finding
+                        .map(|f| f.wheels.iter().collect())
+                        .unwrap_or_default();
+                    let (loss, false_alarm) = judge(&drive, &wheels);
+                    out.false_alarms += usize::from(false_alarm);
+                    out.lamp_events.push(LampEvent {
+                        t_days: (drive.start_s + tick.truth.time_s) / 86_400.0,
+                        wheels: itpms_replay::wheels_of(d),
+                        kind: d.finding.map_or("none".into(), |f| f.kind.to_string()),
+                        true_loss_pct: Wheel::ALL
+                            .into_iter()
+                            .map(|w| (w.to_string(), (100.0 * loss[w] * 10.0).round() / 10.0))
+                            .collect(),
+                        false_alarm,
+                        contributors: itpms_replay::contributors(d, &names),
+                        since_reset_h: (since_reset_s + tick.truth.driving_time_s) / 3600.0,
+                    });
+                }
+                if !lamp_seen && worst >= 0.20 {
+                    past_20_s += dt;
+                }
+            })
+            .map_err(|e| e.to_string())?;
         if !lamp_seen {
             out.worst_unwarned_loss_pct = out.worst_unwarned_loss_pct.max(100.0 * worst);
             if !missed_counted && (worst >= 0.25 || past_20_s > LIMIT_AFTER_20_S) {
@@ -225,16 +192,13 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
                 missed_counted = true;
             }
         }
-        out.driving_h += driving_s / 3600.0;
-        since_reset_s += driving_s;
+        out.driving_h += end.driving_s / 3600.0;
+        since_reset_s += end.driving_s;
         out.simulated_h += drive.config.duration_s / 3600.0;
-        let lamp_now = supervisor.diagnosis().tell_tale;
-        // Ignition off: the state is stored.
-        slots
-            .store(&supervisor.snapshot())
-            .map_err(|e| e.to_string())?;
-        life.finish_drive(&drive, distance_m, lamp_now);
+        lit = end.supervisor.diagnosis().tell_tale;
+        life.finish_drive(&drive, end.distance_m, end.temperature_rise_k, lit);
     }
+    out.restore_failures = ecu.restore_failures();
     Ok(out)
 }
 

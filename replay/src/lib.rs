@@ -11,6 +11,8 @@
 //!   ([`Availability`]).
 //! - [`drive`]: a simulated drive through a supervisor as an ECU application runs it
 //!   (snapshots at every ignition restart, a reset when the driver presses it).
+//! - [`Ecu`]: a car's ECU over many simulated drives, the supervisor restored from its
+//!   snapshot slots at every ignition on and stored at every ignition off.
 //! - [`restore_state`] and [`store_state`]: the supervisor's state over ignition cycles in
 //!   snapshot slots, as an ECU keeps it.
 //!
@@ -38,12 +40,14 @@
 
 mod availability;
 mod drive;
+mod ecu;
 mod session;
 mod simulated;
 mod state;
 
 pub use availability::{Availability, Change, Status};
 pub use drive::{LogDrive, LogStats, sample_builder};
+pub use ecu::{DriveEnd, Ecu, MemorySlots};
 pub use session::{DiagnosisChange, Event, Replay, StatusChange, contributors, wheels_of};
 pub use simulated::{CANDUMP_EPOCH_S, drive, write_log};
 pub use state::{restore_state, store_state};

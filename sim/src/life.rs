@@ -238,6 +238,8 @@ pub struct Life {
     rotation_day: u32,
     rotation_resets: bool,
     chains_left: u32,
+    /// Each tyre's air temperature above the ambient when the last drive ended, K.
+    parked_rise_k: PerWheel<f64>,
 }
 
 impl Life {
@@ -280,6 +282,7 @@ impl Life {
             rotation_day,
             rotation_resets,
             chains_left: 0,
+            parked_rise_k: PerWheel::splat(0.0),
             p,
         };
         life.winter_fitted = life.p.winter_tyres && is_winter(life.p.start_day_of_year);
@@ -457,6 +460,7 @@ impl Life {
         let (start_in_day, cycle, duration_s) = self.today.pop()?;
         let day = f64::from(self.day - 1);
         let start_s = day * DAY_S + start_in_day;
+        let parked_s = (start_s - self.now_s).max(0.0);
         self.age(start_s - self.now_s);
         self.now_s = start_s;
         let t = self.ambient_k(day, start_in_day / 3600.0);
@@ -485,6 +489,9 @@ impl Life {
             cold_pressure_kpa: self.cold(t),
             radius_scale: self.fitted.map(|u| u.radius_scale),
             tread_worn_mm: self.fitted.map(|u| u.worn_mm.clamp(0.0, 12.0)),
+            temperature_rise_k: self.parked_rise_k.map(|r| {
+                (r * (-parked_s / self.p.vehicle.tyre_cool_time_constant_s).exp()).min(60.0)
+            }),
             radius_offset_mm: PerWheel::from_fn(|w| {
                 let spare_mm = if spare == Some(w) {
                     SPARE_RADIUS_SHARE * r0_mm
@@ -578,12 +585,21 @@ impl Life {
         }
     }
 
-    /// After a drive of `distance_m`: the treads wear, and the driver reacts to a tell-tale
+    /// After a drive of `distance_m` that left the tyres' air `temperature_rise_k` above
+    /// the ambient (they cool while parked, and the next drive starts from that): the treads wear, and the driver reacts to a tell-tale
     /// that was lit: a tyre clearly lower than the others (a leak) goes to the tyre shop
     /// with the compact spare on meanwhile (one in two cannot be repaired: a new tyre);
     /// otherwise all four are re-inflated and reset before the next drive. A worn-out axle
     /// pair is replaced.
-    pub fn finish_drive(&mut self, planned: &PlannedDrive, distance_m: f64, lamp_lit: bool) {
+    pub fn finish_drive(
+        &mut self,
+        planned: &PlannedDrive,
+        distance_m: f64,
+        temperature_rise_k: PerWheel<f64>,
+        lamp_lit: bool,
+    ) {
+        self.parked_rise_k =
+            temperature_rise_k.map(|r| if r.is_finite() { r.max(0.0) } else { 0.0 });
         let km = distance_m / 1e3;
         let rate = self.p.km_per_mm_driven;
         for w in Wheel::ALL {

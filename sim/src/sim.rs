@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use itpms_core::model::{
-    QuarterCarParams, STANDARD_GRAVITY_MPS2 as G, Tyre, gauge_pressure_at_temperature,
+    QuarterCarParams, STANDARD_GRAVITY_MPS2 as G, Tyre, WarmUpParams, gauge_pressure_at_temperature,
 };
 use itpms_core::{
     Axle, Block, Gear, PerWheel, RoadClass, Signal, ToothTimes, VehicleSample, Wheel, WheelSet,
@@ -74,7 +74,20 @@ pub struct TyreCondition {
     /// A change of each wheel's rolling radius that is not the tyre's wear or air, mm: snow
     /// chains (about +10), a compact spare (a few percent smaller).
     pub radius_offset_mm: PerWheel<f64>,
+    /// Each tyre's air temperature above the ambient at the start, K: 0 after a night, a
+    /// few kelvin when the car was parked for minutes after a drive.
+    pub temperature_rise_k: PerWheel<f64>,
 }
+
+/// The spread of an axle's warm-up about the description's nominal one (sd of the factor on
+/// the rise and on each time constant): the axles differ in load, drive and braking heat.
+/// Drawn per axle and drive.
+pub const WARM_UP_AXLE_SPREAD: f64 = 0.15;
+
+/// The spread of one tyre's warm-up about its axle's (sd of the factor): the tyres of an
+/// axle share its load and torque, and differ by construction, the sun and the road's
+/// camber. Drawn per tyre and drive.
+pub const WARM_UP_SPREAD: f64 = 0.08;
 
 /// The rise of a tyre's vertical stiffness per mm of tread worn (a new tread of 8 mm is
 /// about a tenth of the tyre's vertical compliance).
@@ -226,6 +239,8 @@ pub struct Simulator {
     tyre_rng: Stream,
     cold_pressure_pa: PerWheel<f64>,
     temp_rise_k: PerWheel<f64>,
+    /// Each tyre's own warm-up this drive.
+    warm_up: PerWheel<WarmUpParams>,
     payloads: Vec<Payload>,
     applied: Vec<bool>,
     /// Air-loss state: fraction of air left at the last re-inflation boundary per fault.
@@ -334,6 +349,21 @@ impl Simulator {
         });
         let mut cold = placard;
         let (mut tread_worn_m, mut radius_offset_m) = (PerWheel::splat(0.0), PerWheel::splat(0.0));
+        let mut temp_rise_k = PerWheel::splat(0.0);
+        let nominal = WarmUpParams::of(v);
+        let mut warm_rng = Stream::new(seed, 13);
+        let mut factor = |sd: f64| 1.0 + sd * warm_rng.normal();
+        let axles: [[f64; 3]; 2] =
+            core::array::from_fn(|_| core::array::from_fn(|_| factor(WARM_UP_AXLE_SPREAD)));
+        let warm_up = PerWheel::from_fn(|w| {
+            let axle = axles.get(axle_of(w)).copied().unwrap_or([1.0; 3]);
+            let [rise, warm, cool] = axle.map(|a| (a * factor(WARM_UP_SPREAD)).clamp(0.5, 1.6));
+            WarmUpParams {
+                rise_k: nominal.rise_k * rise,
+                warm_time_constant_s: nominal.warm_time_constant_s * warm,
+                cool_time_constant_s: nominal.cool_time_constant_s * cool,
+            }
+        });
         if let Some(c) = &cfg.tyres {
             for w in Wheel::ALL {
                 // Comparisons are false for NaN: a NaN is refused too.
@@ -342,14 +372,16 @@ impl Simulator {
                     && c.radius_scale[w] > 0.5
                     && c.radius_scale[w] < 2.0
                     && (0.0..=12.0).contains(&c.tread_worn_mm[w])
-                    && c.radius_offset_mm[w].abs() <= 50.0;
+                    && c.radius_offset_mm[w].abs() <= 50.0
+                    && (0.0..=60.0).contains(&c.temperature_rise_k[w]);
                 if !good {
                     return Err(SimError::Spec(format!(
-                        "tyre condition at {w}: pressure {} kPa, radius scale {}, tread worn {} mm, radius offset {} mm (a pressure above 0, a scale above 0.5, 0-12 mm worn, offsets within 50 mm)",
+                        "tyre condition at {w}: pressure {} kPa, radius scale {}, tread worn {} mm, radius offset {} mm, temperature rise {} K (a pressure above 0, a scale above 0.5, 0-12 mm worn, offsets within 50 mm, a rise of 0-60 K)",
                         c.cold_pressure_kpa[w],
                         c.radius_scale[w],
                         c.tread_worn_mm[w],
-                        c.radius_offset_mm[w]
+                        c.radius_offset_mm[w],
+                        c.temperature_rise_k[w]
                     )));
                 }
             }
@@ -357,6 +389,7 @@ impl Simulator {
             radius_scale = c.radius_scale;
             tread_worn_m = c.tread_worn_mm.map(|mm| mm * 1e-3);
             radius_offset_m = c.radius_offset_mm.map(|mm| mm * 1e-3);
+            temp_rise_k = c.temperature_rise_k;
         }
         // Placeholders: `refresh_models(true)` below builds every corner from the vehicle.
         let placeholder = QuarterCarParams::default();
@@ -385,7 +418,8 @@ impl Simulator {
             radius_offset_m,
             tyre_rng,
             cold_pressure_pa: cold,
-            temp_rise_k: PerWheel::splat(0.0),
+            temp_rise_k,
+            warm_up,
             payloads: vec![Payload {
                 mass_kg: 75.0,
                 x_m: 1.1,
@@ -475,6 +509,12 @@ impl Simulator {
     /// The rolling radius the ABS ECU assumes to put wheel speeds in km/h on the bus, m.
     pub fn nominal_radius_m(&self) -> f64 {
         self.r_nominal_m
+    }
+
+    /// Each tyre's air temperature above the ambient now, K (truth: for carrying a warm
+    /// tyre into the next drive, never an input to a detector).
+    pub fn tyre_temperature_rise_k(&self) -> PerWheel<f64> {
+        self.temp_rise_k
     }
 
     /// The current ground truth.
@@ -723,9 +763,8 @@ impl Simulator {
 
     fn ignition_off(&mut self, duration_s: f64) {
         // Parked: tyres cool, the body settles; the bus is silent.
-        let cool = (-duration_s / self.cfg.vehicle.tyre_cool_time_constant_s).exp();
-        for (_, r) in self.temp_rise_k.iter_mut() {
-            *r *= cool;
+        for (w, r) in self.temp_rise_k.iter_mut() {
+            *r = self.warm_up[w].step(*r, 0.0, duration_s);
         }
         for (_, w) in self.wheels.iter_mut() {
             w.settle();
@@ -1014,13 +1053,8 @@ impl Simulator {
         // Tyre temperatures, 10 times a second; models follow the pressures.
         if self.step_count.is_multiple_of(100) {
             let step = 100.0 * dt;
-            let rise = veh.tyre_warm_rise_k * (0.4 + 0.6 * (self.v / 33.0).min(1.3));
-            for (_, r) in self.temp_rise_k.iter_mut() {
-                if self.v > 0.5 {
-                    *r += (rise - *r) * (step / veh.tyre_warm_time_constant_s);
-                } else {
-                    *r -= *r * (step / veh.tyre_cool_time_constant_s);
-                }
+            for (w, r) in self.temp_rise_k.iter_mut() {
+                *r = self.warm_up[w].step(*r, self.v, step);
             }
             self.refresh_models(false)?;
         }

@@ -18,6 +18,7 @@ fn condition(kpa: f64) -> TyreCondition {
         radius_scale: PerWheel::splat(1.0),
         tread_worn_mm: PerWheel::splat(0.0),
         radius_offset_mm: PerWheel::splat(0.0),
+        temperature_rise_k: PerWheel::splat(0.0),
     }
 }
 
@@ -112,7 +113,7 @@ fn cold_pressures_follow_the_gas_law_and_diffuse_at_their_rate() {
     let t0 = first.config.vehicle.ambient_temperature_c + 273.15;
     let mut drives = vec![first];
     loop {
-        life.finish_drive(drives.last().unwrap(), 0.0, false);
+        life.finish_drive(drives.last().unwrap(), 0.0, PerWheel::splat(0.0), false);
         match life.next_drive() {
             Some(d) => drives.push(d),
             None => break,
@@ -191,7 +192,7 @@ fn a_leak_takes_its_share_a_week_and_a_lit_lamp_sends_the_tyre_to_the_shop() {
         }
         // The driver sees the lamp once the tyre is 20 % down.
         let lamp = d.loss()[Wheel::RL] > 0.2;
-        life.finish_drive(&d, 10_000.0, lamp);
+        life.finish_drive(&d, 10_000.0, PerWheel::splat(0.0), lamp);
     }
     assert!(shop, "the leaking tyre went to the shop");
 }

@@ -5,6 +5,7 @@ mod quarter_car;
 mod regression;
 mod road_state;
 mod tyre;
+mod warm_up;
 
 pub use discrete::{DiscreteTransferFunction, Discretisation};
 pub use nalgebra::Complex;
@@ -19,3 +20,4 @@ pub use road_state::RoadStateModel;
 pub use tyre::{
     STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams, gauge_pressure_at_temperature,
 };
+pub use warm_up::{WARM_UP_PARTS, WarmTyres, WarmUp, WarmUpParams, warm_pressure_change};

@@ -12,6 +12,7 @@ use itpms_core::{
 use serde::{Deserialize, Serialize};
 
 use itpms_core::dsp::{Biquad, Decimator, GoertzelBank};
+use itpms_core::model::{WARM_UP_PARTS, WarmTyres};
 
 /// The largest deflation evidence the wheel spectrum gave on a tyre without a fault while a
 /// load change was possible, as a share of the decision level, over the fleet soak's tuning
@@ -136,6 +137,8 @@ pub struct SpectrumCar {
     /// Relative resonance change per relative pressure change (0.26 for a mode whose
     /// stiffness is half pressure-borne).
     pub frequency_per_pressure: f64,
+    /// The tyres' nominal warm-up (cold): each estimate is taken back to the cold tyre.
+    pub warm_up: WarmTyres,
 }
 
 impl SpectrumCar {
@@ -160,6 +163,7 @@ impl SpectrumCar {
                 "frequency_per_pressure",
                 fall / params.design_loss,
             )?,
+            warm_up: WarmTyres::of(vehicle)?,
         })
     }
 }
@@ -241,6 +245,7 @@ impl SpectrumParams {
             cusum: PerWheel::splat(cusum),
             last_estimate: PerWheel::splat(f64::NAN),
             scatter: PerWheel::splat(Scatter::default()),
+            warm_up: car.warm_up,
         })
     }
 }
@@ -367,6 +372,8 @@ pub struct WheelSpectrum {
     /// estimates of a lightly excited wheel wander more from road to road than in the
     /// windows it learned on.
     scatter: PerWheel<Scatter>,
+    /// The tyres' predicted warm-up since they were last cold.
+    warm_up: WarmTyres,
 }
 
 impl WheelSpectrum {
@@ -431,7 +438,10 @@ impl Detector for WheelSpectrum {
     }
 
     /// 2: the window spectrum is taken at the decimated rate (a version-1 window's powers
-    /// are on another scale).
+    /// are on another scale). The references of the cold tyre kept the version: a state
+    /// stored before holds no warm-up (the tyres are taken as cold) and references learned
+    /// partly warm, which read at most the peak's share of the warm-up low (0.3 Hz on the
+    /// default tyre, inside the tolerated band) until the next reset.
     fn version(&self) -> u32 {
         2
     }
@@ -446,6 +456,8 @@ impl Detector for WheelSpectrum {
 
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         let p = self.params;
+        // The tyres warm while driving and cool at standstills and over the gaps.
+        self.warm_up.advance(sample);
         if let Err(reason) = self.clock.advance(sample.time_s) {
             self.interrupt();
             return Evidence::unavailable(reason);
@@ -534,12 +546,19 @@ impl Detector for WheelSpectrum {
         let (sum, n) = self.window_speed;
         self.window_speed = (0.0, 0);
         let band = band_of(sum / f64::from(n.max(1)));
+        let warm = self.warm_up.pressure_change(sample);
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
             let estimate = self.channels[w].bank.finish_window();
-            let Some((f, prominence)) = estimate else {
+            let Some((f_warm, prominence)) = estimate else {
                 continue;
             };
+            // The resonance of the cold tyre: what the predicted warm-up adds is taken off,
+            // as much as the road-excited peak follows the mode (`shift_share`: the peak
+            // moves less than the mode, 84 % of it at -20 % on the default tyre; taking less
+            // off leaves a warm tyre reading fuller, never emptier).
+            let warm_share = p.shift_share * self.car.frequency_per_pressure;
+            let f = f_warm / (1.0 + warm_share * warm[w]);
             if prominence < p.min_prominence {
                 continue;
             }
@@ -598,9 +617,12 @@ impl Detector for WheelSpectrum {
         }
     }
 
+    /// Learns again; the tyres stay as warm as they are.
     fn reset(&mut self) {
         if let Ok(fresh) = self.params.build_with(self.car) {
+            let warm_up = self.warm_up;
             *self = fresh;
+            self.warm_up = warm_up;
         }
     }
 
@@ -636,6 +658,7 @@ impl Detector for WheelSpectrum {
         for (_, s) in self.scatter.iter() {
             w.f64s(&s.to_parts());
         }
+        w.f64s(&self.warm_up.parts());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -701,6 +724,13 @@ impl Detector for WheelSpectrum {
                 scatter[w] = Scatter::from_parts(parts);
             }
         }
+        // The predicted warm-up (absent from a state of before it was kept: cold tyres).
+        let mut warm_up = self.car.warm_up;
+        if !r.is_empty() {
+            let mut parts = [0.0; WARM_UP_PARTS];
+            r.f64s(&mut parts)?;
+            warm_up.restore(parts)?;
+        }
         r.finish()?;
         if !(rate.is_finite() && rate > 0.0 && speed_sum.is_finite()) {
             return Err(Error::Snapshot {
@@ -730,6 +760,7 @@ impl Detector for WheelSpectrum {
         next.window_speed = (speed_sum, speed_n);
         next.last_estimate = PerWheel::from_array(last);
         next.scatter = scatter;
+        next.warm_up = warm_up;
         next.clock.resume_at(clock_last_s);
         *self = next;
         Ok(())

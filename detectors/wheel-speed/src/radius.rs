@@ -43,6 +43,7 @@ use alloc::vec::Vec;
 use itpms_core::decision::{Cusum, gaussian_shift_llr};
 use itpms_core::estimation::Rls;
 use itpms_core::inputs::TickClock;
+use itpms_core::model::{WARM_UP_PARTS, WarmTyres};
 use itpms_core::{
     DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel,
     SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext, VehicleSample,
@@ -52,7 +53,7 @@ use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use itpms_core::inputs::{
-    BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long,
+    AccelOffset, BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long,
 };
 use itpms_core::{Axle, RoadLoad, VehicleDescription, VehicleGeometry};
 
@@ -191,6 +192,14 @@ pub struct RadiusCar {
     /// Per wheel, the tyre model's radius change against pressure (what a radius change
     /// means as a pressure change).
     pub pressure_curve: PerWheel<PressureCurve>,
+    /// Per wheel, the relative radius change per relative pressure change at placard.
+    pub radius_per_pressure: PerWheel<f64>,
+    /// The tyres' nominal warm-up (cold): each wheel's radius is taken back to the cold
+    /// tyre.
+    pub warm_up: WarmTyres,
+    /// The spread of the longitudinal accelerometer's offset from drive to drive (the
+    /// sensor's, sd), m/s^2: the offset of each drive is estimated and taken off.
+    pub accel_offset_sd_mps2: f64,
 }
 
 impl RadiusCar {
@@ -217,7 +226,19 @@ impl RadiusCar {
             })
         };
         let (front, rear) = (curve(Axle::Front)?, curve(Axle::Rear)?);
+        let radius_per_pressure = PerWheel::from_fn(|w| {
+            (vehicle.radius_change(w.axle(), 1.01) - vehicle.radius_change(w.axle(), 0.99)) / 0.02
+        });
+        if radius_per_pressure.iter().any(|(_, k)| !k.is_finite()) {
+            return Err(Error::InvalidModel {
+                model: "radius-deviation",
+                reason: "the tyre model gives no radius change at placard",
+            });
+        }
         Ok(RadiusCar {
+            radius_per_pressure,
+            warm_up: WarmTyres::of(vehicle)?,
+            accel_offset_sd_mps2: vehicle.sensors.accel_bias_sd_mps2,
             geometry: vehicle.geometry().check()?,
             road_load: vehicle.road_load(),
             dry_slip_slope_per_mps2: params.dry_slip_margin * vehicle.dry_slip_per_mps2(),
@@ -293,6 +314,8 @@ impl RadiusParams {
             last_contrasts: [0.0; 3],
             yaw_smoothed_radps: f64::NAN,
             cusum: PerWheel::splat(cusum),
+            warm_up: car.warm_up,
+            accel_offset: AccelOffset::new(car.accel_offset_sd_mps2),
         })
     }
 }
@@ -342,6 +365,10 @@ pub struct RadiusDeviation {
     /// The yaw rate smoothed over [`YAW_SMOOTHING_S`] (NaN until the first tick), rad/s.
     yaw_smoothed_radps: f64,
     cusum: PerWheel<Cusum>,
+    /// The tyres' predicted warm-up since they were last cold.
+    warm_up: WarmTyres,
+    /// The longitudinal accelerometer's offset this drive.
+    accel_offset: AccelOffset,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
@@ -454,6 +481,9 @@ impl Detector for RadiusDeviation {
         "radius-deviation"
     }
 
+    /// Still the first: the radii of the cold tyres kept the version. A state stored before
+    /// holds no warm-up (the tyres are taken as cold) and radii learned partly warm, which
+    /// read at most 0.1 % low (inside the tolerated band) until the next reset.
     fn version(&self) -> u32 {
         1
     }
@@ -465,6 +495,8 @@ impl Detector for RadiusDeviation {
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         let p = self.params;
         let car = self.car;
+        // The tyres warm while driving and cool at standstills and over the gaps.
+        self.warm_up.advance(sample);
         let step_s = match self.clock.advance(sample.time_s) {
             Ok(step) => step,
             Err(reason) => {
@@ -491,6 +523,14 @@ impl Detector for RadiusDeviation {
             Err(reason) => return Evidence::unavailable(reason),
         };
         let v = inputs.speed_mps;
+        // The accelerometer's offset this drive, against the wheel speeds (not while slip
+        // control acts: the wheels do not give the vehicle's speed then).
+        if sample.abs_active.get() == Some(true) || sample.esc_active.get() == Some(true) {
+            self.accel_offset.interrupt();
+        } else {
+            self.accel_offset.add(sample.time_s, a_x, v);
+        }
+        let a_x = a_x - self.accel_offset.offset_mps2();
         let a_y = v * inputs.yaw_radps;
         // The lateral acceleration the side-contrast model sees (see [`YAW_SMOOTHING_S`]).
         self.yaw_smoothed_radps = match step_s {
@@ -510,7 +550,11 @@ impl Detector for RadiusDeviation {
         if sample.braking_or_slip_control() || !p.limits.admits(a_x, a_y, a_t) {
             return Evidence::unavailable(Unavailable::OutsideConditions);
         }
-        let log_r = inputs.compensated().map(|w| -libm::log(w));
+        // Radii of the cold tyres: what the predicted warm-up adds is taken off.
+        let warm = self.warm_up.pressure_change(sample);
+        let log_r = inputs
+            .compensated()
+            .map_with_wheel(|w, omega| -libm::log(omega) - car.radius_per_pressure[w] * warm[w]);
         let contrast = [log_r.fl - log_r.fr, log_r.rl - log_r.rr];
         let axle = 0.5 * (log_r.fl + log_r.fr - log_r.rl - log_r.rr);
         // The less loaded wheel of the driven axle slips more under traction in a turn.
@@ -732,9 +776,12 @@ impl Detector for RadiusDeviation {
         e
     }
 
+    /// Learns again; the tyres stay as warm as they are.
     fn reset(&mut self) {
         if let Ok(fresh) = self.params.build_with(self.car) {
+            let warm_up = self.warm_up;
             *self = fresh;
+            self.warm_up = warm_up;
         }
     }
 
@@ -770,7 +817,8 @@ impl Detector for RadiusDeviation {
             .f64(self.excess_time_s)
             .f64(self.clock.last_s())
             .f64(self.yaw_smoothed_radps)
-            .f64s(&self.scatter.into_array().map(|s| s.to_parts()[0]));
+            .f64s(&self.scatter.into_array().map(|s| s.to_parts()[0]))
+            .f64s(&self.warm_up.parts());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -827,6 +875,13 @@ impl Detector for RadiusDeviation {
         let mut scatter = [f64::NAN; 4];
         if !r.is_empty() {
             r.f64s(&mut scatter)?;
+        }
+        // Absent from a state of before it was kept: cold tyres.
+        next.warm_up = self.car.warm_up;
+        if !r.is_empty() {
+            let mut parts = [0.0; WARM_UP_PARTS];
+            r.f64s(&mut parts)?;
+            next.warm_up.restore(parts)?;
         }
         r.finish()?;
         if !(next.learned_s.is_finite()

@@ -1,0 +1,157 @@
+//! The offset of the longitudinal accelerometer, estimated over a drive against the wheel
+//! speeds.
+//!
+//! The accelerometer measures the vehicle's acceleration plus the road's grade (`g sin`
+//! of it) plus an offset: the sensor's own, and the body's pitch on its springs with the
+//! load of the day (a bag in the trunk pitches the car by a few tenths of a degree, 0.05 m/s^2).
+//! The offset changes from drive to drive, and a detector that multiplies the tractive
+//! acceleration by a slip slope reads it as a radius difference between the axles. Over a
+//! drive the mean of `a_x - dv/dt` is the offset plus the mean grade, the height gained over
+//! the distance, which is small on most drives: the estimate is that mean since the ignition
+//! was switched on, used once it holds [`OFFSET_MIN_TIME_S`] of driving and limited to
+//! [`OFFSET_LIMIT_SDS`] times the sensor's offset spread (a drive up a pass is not read as an
+//! offset larger than the sensor can have).
+
+/// Driving time before the estimate is used, s.
+pub const OFFSET_MIN_TIME_S: f64 = 120.0;
+/// The estimate's limit, in standard deviations of the sensor's offset.
+pub const OFFSET_LIMIT_SDS: f64 = 3.0;
+/// The longest step that continues a segment of the integral, s.
+const LONGEST_STEP_S: f64 = 0.1;
+/// A gap between samples longer than this is an ignition cycle: a new drive, s.
+pub const OFFSET_NEW_DRIVE_GAP_S: f64 = 30.0;
+
+/// The longitudinal-accelerometer offset since the ignition was switched on; see the module
+/// documentation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AccelOffset {
+    limit_mps2: f64,
+    /// Integral of the measured acceleration over the segments, m/s.
+    accel_integral_mps: f64,
+    /// Speed gained over the same segments, m/s.
+    speed_gain_mps: f64,
+    /// Time of the segments, s.
+    time_s: f64,
+    /// The last sample of the current segment: time, speed.
+    last: Option<(f64, f64)>,
+    /// The time of the last sample of any segment, s.
+    last_time_s: Option<f64>,
+}
+
+impl AccelOffset {
+    /// An estimator for a sensor whose offset spreads by `offset_sd_mps2` (sd) from drive to
+    /// drive.
+    pub fn new(offset_sd_mps2: f64) -> Self {
+        AccelOffset {
+            limit_mps2: OFFSET_LIMIT_SDS * offset_sd_mps2.max(0.0),
+            accel_integral_mps: 0.0,
+            speed_gain_mps: 0.0,
+            time_s: 0.0,
+            last: None,
+            last_time_s: None,
+        }
+    }
+
+    /// Takes the sample at `time_s`: measured acceleration `accel_mps2`, vehicle speed from
+    /// the wheels `speed_mps`. A sample more than 0.1 s after the last one begins a new
+    /// segment (the time between is left out), one more than [`OFFSET_NEW_DRIVE_GAP_S`] after it,
+    /// or before it, a new drive; call [`interrupt`](Self::interrupt) where the wheel speeds
+    /// do not give the vehicle's speed (wheels locking or spinning).
+    pub fn add(&mut self, time_s: f64, accel_mps2: f64, speed_mps: f64) {
+        if !(time_s.is_finite() && accel_mps2.is_finite() && speed_mps.is_finite()) {
+            self.last = None;
+            return;
+        }
+        if let Some(t0) = self.last_time_s
+            && !(time_s >= t0 && time_s - t0 <= OFFSET_NEW_DRIVE_GAP_S)
+        {
+            self.restart();
+        }
+        self.last_time_s = Some(time_s);
+        if let Some((t0, v0)) = self.last {
+            let dt = time_s - t0;
+            if dt > 0.0 && dt <= LONGEST_STEP_S {
+                self.accel_integral_mps += accel_mps2 * dt;
+                self.speed_gain_mps += speed_mps - v0;
+                self.time_s += dt;
+            }
+        }
+        self.last = Some((time_s, speed_mps));
+    }
+
+    /// Ends the current segment.
+    pub fn interrupt(&mut self) {
+        self.last = None;
+    }
+
+    /// A new drive (the ignition was switched on): the offset is estimated afresh.
+    pub fn restart(&mut self) {
+        *self = AccelOffset {
+            limit_mps2: self.limit_mps2,
+            ..AccelOffset::new(0.0)
+        };
+    }
+
+    /// The estimated offset, m/s^2: 0 until [`OFFSET_MIN_TIME_S`] of segments.
+    pub fn offset_mps2(&self) -> f64 {
+        if self.time_s < OFFSET_MIN_TIME_S {
+            return 0.0;
+        }
+        let offset = (self.accel_integral_mps - self.speed_gain_mps) / self.time_s;
+        offset.clamp(-self.limit_mps2, self.limit_mps2)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Stop-and-go with an offset of 0.07 m/s^2 and a grade that goes up and back down: the
+    /// mean of `a_x - dv/dt` is the offset.
+    #[test]
+    fn finds_the_offset_of_a_drive_that_ends_as_high_as_it_began() {
+        let mut e = AccelOffset::new(0.05);
+        let (dt, offset) = (0.012, 0.07);
+        let mut v = 10.0;
+        let n = 50_000;
+        for i in 0..n {
+            let t = i as f64 * dt;
+            let a = 0.8 * libm::sin(t / 7.0);
+            let grade_accel = 0.4 * libm::sin(2.0 * core::f64::consts::PI * t / (n as f64 * dt));
+            v += a * dt;
+            e.add(t, a + grade_accel + offset, v);
+            if i == 100 {
+                assert_eq!(e.offset_mps2(), 0.0, "not before two minutes");
+            }
+        }
+        assert!(
+            (e.offset_mps2() - offset).abs() < 0.003,
+            "{}",
+            e.offset_mps2()
+        );
+        // Limited to three offset spreads.
+        let mut big = AccelOffset::new(0.05);
+        for i in 0..20_000 {
+            big.add(i as f64 * 0.01, 1.0, 10.0);
+        }
+        assert!((big.offset_mps2() - 0.15).abs() < 1e-12);
+        big.restart();
+        assert_eq!(big.offset_mps2(), 0.0);
+        // Gaps are left out: the speed gained over a gap is not counted.
+        let mut gap = AccelOffset::new(0.05);
+        for i in 0..20_000 {
+            let t = i as f64 * 0.01 + if i >= 10_000 { 20.0 } else { 0.0 };
+            let v = if i >= 10_000 { 20.0 } else { 10.0 };
+            gap.add(t, 0.02, v);
+        }
+        assert!(
+            (gap.offset_mps2() - 0.02).abs() < 1e-9,
+            "{}",
+            gap.offset_mps2()
+        );
+        gap.add(f64::NAN, 0.0, 0.0);
+        // An ignition cycle begins a new drive.
+        gap.add(1e4, 0.0, 0.0);
+        assert_eq!(gap.offset_mps2(), 0.0);
+    }
+}
