@@ -16,6 +16,8 @@
 pub const OFFSET_MIN_TIME_S: f64 = 120.0;
 /// The estimate's limit, in standard deviations of the sensor's offset.
 pub const OFFSET_LIMIT_SDS: f64 = 3.0;
+/// Number of values in [`AccelOffset::parts`].
+pub const ACCEL_OFFSET_PARTS: usize = 6;
 /// The longest step that continues a segment of the integral, s.
 const LONGEST_STEP_S: f64 = 0.1;
 /// A gap between samples longer than this is an ignition cycle: a new drive, s.
@@ -92,6 +94,38 @@ impl AccelOffset {
         };
     }
 
+    /// The state to persist: the integrals, the segments' time and the last sample (NaN
+    /// where there is none).
+    pub fn parts(&self) -> [f64; ACCEL_OFFSET_PARTS] {
+        let (t, v) = self.last.unwrap_or((f64::NAN, f64::NAN));
+        [
+            self.accel_integral_mps,
+            self.speed_gain_mps,
+            self.time_s,
+            t,
+            v,
+            self.last_time_s.unwrap_or(f64::NAN),
+        ]
+    }
+
+    /// Restores [`parts`](Self::parts); values that are not finite where they must be are
+    /// refused (the estimator is left as it was).
+    pub fn restore(&mut self, parts: [f64; ACCEL_OFFSET_PARTS]) -> Result<(), crate::Error> {
+        let [a, dv, time, t, v, last] = parts;
+        if !(a.is_finite() && dv.is_finite() && time.is_finite() && time >= 0.0) {
+            return Err(crate::Error::Snapshot {
+                detector: "accelerometer offset".into(),
+                reason: "an integral or the time is not a finite number".into(),
+            });
+        }
+        self.accel_integral_mps = a;
+        self.speed_gain_mps = dv;
+        self.time_s = time;
+        self.last = (t.is_finite() && v.is_finite()).then_some((t, v));
+        self.last_time_s = last.is_finite().then_some(last);
+        Ok(())
+    }
+
     /// The estimated offset, m/s^2: 0 until [`OFFSET_MIN_TIME_S`] of segments.
     pub fn offset_mps2(&self) -> f64 {
         if self.time_s < OFFSET_MIN_TIME_S {
@@ -150,6 +184,11 @@ mod tests {
             gap.offset_mps2()
         );
         gap.add(f64::NAN, 0.0, 0.0);
+        // Its state comes back whole; a damaged one is refused.
+        let mut back = AccelOffset::new(0.05);
+        back.restore(gap.parts()).unwrap();
+        assert_eq!(back, gap);
+        assert!(back.restore([f64::NAN; ACCEL_OFFSET_PARTS]).is_err());
         // An ignition cycle begins a new drive.
         gap.add(1e4, 0.0, 0.0);
         assert_eq!(gap.offset_mps2(), 0.0);

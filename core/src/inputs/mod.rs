@@ -13,7 +13,9 @@ mod accel_offset;
 mod clock;
 mod wheel_inputs;
 
-pub use accel_offset::{AccelOffset, OFFSET_LIMIT_SDS, OFFSET_MIN_TIME_S, OFFSET_NEW_DRIVE_GAP_S};
+pub use accel_offset::{
+    ACCEL_OFFSET_PARTS, AccelOffset, OFFSET_LIMIT_SDS, OFFSET_MIN_TIME_S, OFFSET_NEW_DRIVE_GAP_S,
+};
 pub use clock::TickClock;
 pub use wheel_inputs::{
     BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long, steady_driving_zone,

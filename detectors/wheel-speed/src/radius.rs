@@ -53,7 +53,8 @@ use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
 
 use itpms_core::inputs::{
-    AccelOffset, BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs, read_accel_long,
+    ACCEL_OFFSET_PARTS, AccelOffset, BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs,
+    read_accel_long,
 };
 use itpms_core::{Axle, RoadLoad, VehicleDescription, VehicleGeometry};
 
@@ -818,7 +819,8 @@ impl Detector for RadiusDeviation {
             .f64(self.clock.last_s())
             .f64(self.yaw_smoothed_radps)
             .f64s(&self.scatter.into_array().map(|s| s.to_parts()[0]))
-            .f64s(&self.warm_up.parts());
+            .f64s(&self.warm_up.parts())
+            .f64s(&self.accel_offset.parts());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -882,6 +884,14 @@ impl Detector for RadiusDeviation {
             let mut parts = [0.0; WARM_UP_PARTS];
             r.f64s(&mut parts)?;
             next.warm_up.restore(parts)?;
+        }
+        // The accelerometer offset of the drive in progress (absent from an older state:
+        // estimated afresh; it starts afresh anyway after an ignition cycle).
+        next.accel_offset = AccelOffset::new(self.car.accel_offset_sd_mps2);
+        if !r.is_empty() {
+            let mut parts = [0.0; ACCEL_OFFSET_PARTS];
+            r.f64s(&mut parts)?;
+            next.accel_offset.restore(parts)?;
         }
         r.finish()?;
         if !(next.learned_s.is_finite()
