@@ -209,6 +209,27 @@ impl BlockTimer {
     pub fn forget(&mut self) {
         *self = BlockTimer::default();
     }
+
+    /// The state as three numbers (for snapshots): the block's valid time, its ticks and
+    /// the last tick's time (NaN when there is none).
+    pub fn to_parts(&self) -> [f64; 3] {
+        let last = if self.has_last { self.last_s } else { f64::NAN };
+        [self.elapsed_s, self.n as f64, last]
+    }
+
+    /// Rebuilds from [`to_parts`](Self::to_parts); a time or count that is not one starts
+    /// the block afresh.
+    pub fn from_parts([elapsed_s, n, last_s]: [f64; 3]) -> Self {
+        if !(elapsed_s.is_finite() && elapsed_s >= 0.0 && n.is_finite() && n >= 0.0) {
+            return BlockTimer::default();
+        }
+        BlockTimer {
+            elapsed_s,
+            n: n as u64,
+            last_s: if last_s.is_finite() { last_s } else { 0.0 },
+            has_last: last_s.is_finite(),
+        }
+    }
 }
 
 /// The zone of the wheel-speed detectors: above `min_speed_mps`, moderate longitudinal and

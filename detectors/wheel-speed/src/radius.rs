@@ -821,6 +821,17 @@ impl Detector for RadiusDeviation {
             .f64s(&self.scatter.into_array().map(|s| s.to_parts()[0]))
             .f64s(&self.warm_up.parts())
             .f64s(&self.accel_offset.parts());
+        // The block in progress and each wheel's last block radius: a snapshot taken
+        // mid-drive goes on exactly (an ignition cycle's gap forgets them anyway).
+        w.f64s(&self.block.to_parts())
+            .f64s(&self.block_side)
+            .f64(self.block_axle)
+            .u64(self.block_axle_n)
+            .f64(self.block_traction2);
+        for (_, m) in self.block_moments.iter() {
+            w.f64s(&m.to_parts());
+        }
+        w.f64s(&self.scatter.into_array().map(|s| s.to_parts()[1]));
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -893,6 +904,26 @@ impl Detector for RadiusDeviation {
             r.f64s(&mut parts)?;
             next.accel_offset.restore(parts)?;
         }
+        // The block in progress (absent from an older state: a fresh block).
+        let mut block = None;
+        if !r.is_empty() {
+            let mut timer = [0.0; 3];
+            r.f64s(&mut timer)?;
+            let mut side = [0.0; 2];
+            r.f64s(&mut side)?;
+            let axle = r.f64()?;
+            let axle_n = r.u64()?;
+            let traction2 = r.f64()?;
+            let mut moments = [Welford::default(); 4];
+            for m in &mut moments {
+                let mut p3 = [0.0; 3];
+                r.f64s(&mut p3)?;
+                *m = Welford::from_parts(p3);
+            }
+            let mut lasts = [f64::NAN; 4];
+            r.f64s(&mut lasts)?;
+            block = Some((timer, side, axle, axle_n, traction2, moments, lasts));
+        }
         r.finish()?;
         if !(next.learned_s.is_finite()
             && next.gps_dev.is_finite()
@@ -906,6 +937,15 @@ impl Detector for RadiusDeviation {
         }
         next.block.forget();
         next.clear_block_sums();
+        let restored_lasts = block.map(|(timer, side, axle, axle_n, traction2, moments, lasts)| {
+            next.block = BlockTimer::from_parts(timer);
+            next.block_side = side;
+            next.block_axle = axle;
+            next.block_axle_n = axle_n;
+            next.block_traction2 = traction2;
+            next.block_moments = PerWheel::from_array(moments);
+            lasts
+        });
         next.lat_range_mps2 = if next.learned() {
             next.learned_lat_range()
         } else {
@@ -929,8 +969,15 @@ impl Detector for RadiusDeviation {
         };
         next.clock.resume_at(last_s);
         next.yaw_smoothed_radps = yaw_smoothed_radps;
-        // The next block is not compared with the last one before the snapshot.
-        next.scatter = PerWheel::from_array(scatter.map(|x| Scatter::from_parts([x, f64::NAN])));
+        // The next block is compared with the last one before the snapshot where the state
+        // holds it (an older state: it is not).
+        let lasts = restored_lasts.unwrap_or([f64::NAN; 4]);
+        let mut i = 0;
+        next.scatter = PerWheel::from_array(scatter.map(|x| {
+            let last = lasts.get(i).copied().unwrap_or(f64::NAN);
+            i += 1;
+            Scatter::from_parts([x, last])
+        }));
         *self = next;
         Ok(())
     }
