@@ -31,10 +31,15 @@ pub struct LampEvent {
     pub kind: String,
     /// Each tyre's loss against its cold pressure at the last reset, %.
     pub true_loss_pct: BTreeMap<String, f64>,
+    /// The finding's estimated loss and its 90 % interval (low, high), % (a loss is
+    /// positive; null without an estimate).
+    pub estimated_loss_pct: Option<[f64; 3]>,
     /// Whether every tyre was within 10 % of its reset pressure (a false alarm).
     pub false_alarm: bool,
     /// The detectors whose evidence was for the finding.
     pub contributors: Vec<String>,
+    /// Each contributor's accumulated evidence for the finding (1 = the decision level).
+    pub evidence: BTreeMap<String, f64>,
     /// Driving hours since the last reset.
     pub since_reset_h: f64,
 }
@@ -175,8 +180,26 @@ pub fn live(v: &Variant, config: &Config, params: LifeParams) -> Result<YearVehi
                             .into_iter()
                             .map(|w| (w.to_string(), (100.0 * loss[w] * 10.0).round() / 10.0))
                             .collect(),
+                        estimated_loss_pct: d.finding.and_then(|f| {
+                            let pct = |x: f64| (-1000.0 * x).round() / 10.0;
+                            let v = [
+                                pct(f.magnitude),
+                                pct(f.magnitude_high),
+                                pct(f.magnitude_low),
+                            ];
+                            v.iter().all(|x| x.is_finite()).then_some(v)
+                        }),
                         false_alarm,
                         contributors: itpms_replay::contributors(d, &names),
+                        evidence: d
+                            .contributions
+                            .iter()
+                            .filter(|c| c.evidence > 0.0)
+                            .filter_map(|c| {
+                                let e = (c.evidence * 100.0).round() / 100.0;
+                                names.get(c.detector).map(|n| (n.clone(), e))
+                            })
+                            .collect(),
                         since_reset_h: (since_reset_s + tick.truth.driving_time_s) / 3600.0,
                     });
                 }
@@ -250,13 +273,22 @@ pub fn run(
                 .iter()
                 .map(|(w, l)| format!("{w} {l:.1}"))
                 .collect();
+            let estimate = e
+                .estimated_loss_pct
+                .map_or("no estimate".into(), |[v, lo, hi]| {
+                    format!("estimated {v:.1} % ({lo:.1} to {hi:.1})")
+                });
             println!(
-                "      day {:6.1} ({:.1} h after the reset): {} {} by {} (true loss %: {}){}",
+                "      day {:6.1} ({:.1} h after the reset): {} {} by {}, {estimate} (true loss %: {}){}",
                 e.t_days,
                 e.since_reset_h,
                 e.kind,
                 e.wheels.join("+"),
-                e.contributors.join(", "),
+                e.evidence
+                    .iter()
+                    .map(|(d, x)| format!("{d} {x:.2}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
                 losses.join(", "),
                 if e.false_alarm { "  FALSE ALARM" } else { "" }
             );

@@ -76,6 +76,19 @@ fn scenario_on(
     ambient_c: f64,
     reset: bool,
 ) -> Outcome {
+    scenario_long(seed, learning, after, ambient_c, reset, 2)
+}
+
+/// [`scenario_on`] with `drives_after` drives after the event (every third one a night
+/// later, the others after a short parking).
+fn scenario_long(
+    seed: u64,
+    learning: TyreCondition,
+    after: TyreCondition,
+    ambient_c: f64,
+    reset: bool,
+    drives_after: usize,
+) -> Outcome {
     let vehicle = vehicle();
     let mut ecu = Ecu::new(Config::default_set().unwrap());
     let mut clock_s = 0.0;
@@ -86,12 +99,13 @@ fn scenario_on(
         contributors: Vec::new(),
         final_wheels: WheelSet::EMPTY,
     };
-    let cycles = [Cycle::Mixed, Cycle::Rural, Cycle::Mixed, Cycle::Rural];
-    for (k, cycle) in cycles.into_iter().enumerate() {
+    let cycles = [Cycle::Mixed, Cycle::Rural];
+    for k in 0..2 + drives_after {
+        let cycle = cycles[k % 2];
         let event = k == 2;
         let park_s = match k {
             0 => 0.0,
-            2 => LONG_PARK_S,
+            _ if k % 3 == 2 => LONG_PARK_S,
             _ => SHORT_PARK_S,
         };
         clock_s += park_s;
@@ -284,6 +298,24 @@ fn a_cold_morning_within_ten_percent_is_no_loss() {
         ..*t
     };
     assert_quiet("a cold morning", &scenario(8, cold, 1.0, false));
+}
+
+/// A winter against the autumn's reset: learned at 15 degC, then 15 drives (10 h) at
+/// -3 degC, every tyre 9 % below its reset pressure all that time. Each detector's evidence
+/// per wheel goes on over the ignition cycles, so a common loss just inside the 10 % that
+/// must stay quiet has hours to build up.
+#[test]
+fn a_winter_within_ten_percent_is_no_loss() {
+    let base = base_tyres(&vehicle());
+    let cold = TyreCondition {
+        cold_pressure_kpa: base
+            .cold_pressure_kpa
+            .map(|p| 1e-3 * gauge_pressure_at_temperature(p * 1e3, 288.15, 270.15)),
+        ..base
+    };
+    let loss = 1.0 - cold.cold_pressure_kpa.fl / base.cold_pressure_kpa.fl;
+    assert!((0.085..0.10).contains(&loss), "{loss}");
+    assert_quiet("a winter", &scenario_long(12, base, cold, -3.0, false, 15));
 }
 
 /// Fails today (issue 21 open): a year of wear (3 mm on the driven front, 1.7 mm on the

@@ -2,7 +2,7 @@
 
 use alloc::vec::Vec;
 
-use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::decision::{CommonLossBand, Cusum, gaussian_shift_llr};
 use itpms_core::inputs::{Scatter, TickClock};
 use itpms_core::{
     ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
@@ -28,6 +28,11 @@ const SPEED_BANDS_MPS: [f64; BANDS] = [f64::INFINITY];
 const BANDS: usize = 1;
 /// Memory of each wheel's window-to-window scatter, windows.
 const SCATTER_WINDOWS: f64 = 20.0;
+/// Memory of each wheel's smoothed loss (what the common loss is judged on), windows (10
+/// min): one window's estimate scatters by about 9 % of pressure on the default car, and
+/// the common loss is the smallest of four smoothed losses, so a short memory would read it
+/// low by most of that scatter.
+const LEVEL_WINDOWS: f64 = 20.0;
 
 fn band_of(speed_mps: f64) -> usize {
     SPEED_BANDS_MPS
@@ -96,6 +101,9 @@ pub struct SpectrumParams {
     pub sigma_floor_hz: f64,
     /// CUSUM threshold of the detector's own decision.
     pub cusum_threshold: f64,
+    /// The loss common to all four tyres that is not tested (the fullest tyre's, in the
+    /// smoothed losses): the season's cold against the reset lowers every resonance alike.
+    pub common_loss: CommonLossBand,
 }
 
 impl Default for SpectrumParams {
@@ -119,6 +127,7 @@ impl Default for SpectrumParams {
             tolerance_share: 0.2,
             sigma_floor_hz: 0.5,
             cusum_threshold: 12.0,
+            common_loss: CommonLossBand::default(),
         }
     }
 }
@@ -215,6 +224,7 @@ impl SpectrumParams {
         Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
         Error::check_positive("outlier_hz", self.outlier_hz)?;
         Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
+        self.common_loss.check()?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let zone = OperatingZone::new()
             .with_range(
@@ -246,6 +256,7 @@ impl SpectrumParams {
             last_estimate: PerWheel::splat(f64::NAN),
             scatter: PerWheel::splat(Scatter::default()),
             warm_up: car.warm_up,
+            loss_level: PerWheel::splat(f64::NAN),
         })
     }
 }
@@ -374,6 +385,9 @@ pub struct WheelSpectrum {
     scatter: PerWheel<Scatter>,
     /// The tyres' predicted warm-up since they were last cold.
     warm_up: WarmTyres,
+    /// Per wheel, the smoothed loss its monitored estimates give (share of pressure; NaN
+    /// before the first).
+    loss_level: PerWheel<f64>,
 }
 
 impl WheelSpectrum {
@@ -415,6 +429,12 @@ impl WheelSpectrum {
     /// The latest resonance estimate of each wheel, Hz.
     pub fn last_estimate_hz(&self) -> PerWheel<f64> {
         self.last_estimate
+    }
+
+    /// Each wheel's smoothed loss against its reference (share of pressure; NaN before
+    /// its first monitored estimate).
+    pub fn smoothed_loss(&self) -> PerWheel<f64> {
+        self.loss_level
     }
 
     /// Wheels whose CUSUM is in alarm: the detector's own decision.
@@ -547,6 +567,9 @@ impl Detector for WheelSpectrum {
         self.window_speed = (0.0, 0);
         let band = band_of(sum / f64::from(n.max(1)));
         let warm = self.warm_up.pressure_change(sample);
+        let forgiven = p
+            .common_loss
+            .forgiven(CommonLossBand::common_of(&self.loss_level));
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
             let estimate = self.channels[w].bank.finish_window();
@@ -584,8 +607,18 @@ impl Detector for WheelSpectrum {
             let scatter = self.scatter[w].add(f, start, 1.0 / SCATTER_WINDOWS);
             let sigma = libm::sqrt(scatter).max(sigma);
             let drop = (reference.mean - f).clamp(-4.0 * sigma, 4.0 * sigma);
+            // The loss common to all four, while inside `common_loss`, is taken off.
+            let hz_per_loss = reference.mean * self.car.frequency_per_pressure;
+            let level = &mut self.loss_level[w];
+            let loss = drop / hz_per_loss;
+            *level = if level.is_finite() {
+                *level + (loss - *level) / LEVEL_WINDOWS
+            } else {
+                loss
+            };
+            let forgiven_hz = forgiven * hz_per_loss;
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
-            let llr = gaussian_shift_llr(drop - tolerance, shift - tolerance, sigma);
+            let llr = gaussian_shift_llr(drop - forgiven_hz - tolerance, shift - tolerance, sigma);
             self.cusum[w].update(llr, sample.time_s);
             // The reference goes on learning up to `learn_windows` (a reference of
             // `monitor_windows` agreeing estimates did not begin on a spurious peak: it does
@@ -659,6 +692,7 @@ impl Detector for WheelSpectrum {
             w.f64s(&s.to_parts());
         }
         w.f64s(&self.warm_up.parts());
+        w.f64s(&self.loss_level.into_array());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -731,6 +765,18 @@ impl Detector for WheelSpectrum {
             r.f64s(&mut parts)?;
             warm_up.restore(parts)?;
         }
+        // The smoothed losses (absent from a state of before the common loss was
+        // forgiven: none yet).
+        let mut loss_level = [f64::NAN; 4];
+        if !r.is_empty() {
+            r.f64s(&mut loss_level)?;
+            if loss_level.iter().any(|l| l.is_infinite()) {
+                return Err(Error::Snapshot {
+                    detector: "wheel-spectrum".into(),
+                    reason: "a smoothed loss is infinite".into(),
+                });
+            }
+        }
         r.finish()?;
         if !(rate.is_finite() && rate > 0.0 && speed_sum.is_finite()) {
             return Err(Error::Snapshot {
@@ -761,6 +807,7 @@ impl Detector for WheelSpectrum {
         next.last_estimate = PerWheel::from_array(last);
         next.scatter = scatter;
         next.warm_up = warm_up;
+        next.loss_level = PerWheel::from_array(loss_level);
         next.clock.resume_at(clock_last_s);
         *self = next;
         Ok(())

@@ -3,6 +3,7 @@
 //! `cargo test --release -p itpms-wheel-spectrum --test acceptance -- --include-ignored --nocapture`.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::indexing_slicing)]
 
+use itpms_core::decision::CommonLossBand;
 use itpms_core::{
     Block, Detector, PerWheel, Signal, Unavailable, VehicleContext, VehicleSample, WheelSet,
 };
@@ -253,11 +254,13 @@ impl Resonant {
 /// Learned on a 45 Hz resonance, the detector takes a peak 8 Hz lower (more than two and a
 /// half designed drops: a spurious peak at the band's edge) for nothing, and one 2 Hz lower
 /// (a tyre about 25 % down) for a deflation of every wheel. Without the rule the 8 Hz drop,
-/// clipped to four standard deviations, is the strongest evidence of all.
+/// clipped to four standard deviations, is the strongest evidence of all. (The drop comes
+/// on all four at once: the common loss is not forgiven here, see the next test.)
 #[test]
 fn a_peak_far_below_the_reference_is_spurious_and_a_designed_drop_is_not() {
     let unbounded = SpectrumParams {
         spurious_shifts: 1e9,
+        common_loss: CommonLossBand::NONE,
         ..SpectrumParams::default()
     };
     let mut d = unbounded.build().unwrap();
@@ -266,7 +269,12 @@ fn a_peak_far_below_the_reference_is_spurious_and_a_designed_drop_is_not() {
     let counted = bus.drive(&mut d, 37.0, 300.0);
     assert!(counted > 0.0 && !d.alarm().is_empty(), "{counted}");
 
-    let mut d = WheelSpectrum::new().unwrap();
+    let mut d = SpectrumParams {
+        common_loss: CommonLossBand::NONE,
+        ..SpectrumParams::default()
+    }
+    .build()
+    .unwrap();
     let mut bus = Resonant::new();
     bus.drive(&mut d, 45.0, 900.0);
     assert!(d.learned(), "learned {:?}", d.learned_windows());
@@ -286,4 +294,46 @@ fn a_peak_far_below_the_reference_is_spurious_and_a_designed_drop_is_not() {
         "estimates {:?}",
         d.last_estimate_hz()
     );
+}
+
+/// A loss common to all four tyres is forgiven while it is inside the band, so the same
+/// 2 Hz drop on all four at once (about 17 % of pressure on this resonance, past the band)
+/// is found only once the smoothed losses have followed it past the band: later than
+/// without the band, and within the 20 min of FMVSS 138's all-four test.
+#[test]
+fn a_loss_of_all_four_at_once_is_found_once_past_the_band() {
+    let time_to_alarm = |common_loss| {
+        let mut d = SpectrumParams {
+            common_loss,
+            ..SpectrumParams::default()
+        }
+        .build()
+        .unwrap();
+        let mut bus = Resonant::new();
+        bus.drive(&mut d, 45.0, 900.0);
+        assert!(d.learned());
+        let mut t = 0.0;
+        while d.alarm() != WheelSet::ALL && t < 3600.0 {
+            bus.drive(&mut d, 43.0, 30.0);
+            t += 30.0;
+        }
+        t
+    };
+    let (none, band) = (
+        time_to_alarm(CommonLossBand::NONE),
+        time_to_alarm(CommonLossBand::default()),
+    );
+    println!("all four 2 Hz low: alarm after {none:.0} s without the band, {band:.0} s with it");
+    assert!(none <= 300.0, "{none}");
+    assert!(band >= none && band <= 1200.0, "{band}");
+    let smoothed = {
+        let mut d = WheelSpectrum::new().unwrap();
+        let mut bus = Resonant::new();
+        bus.drive(&mut d, 45.0, 900.0);
+        bus.drive(&mut d, 43.0, 1800.0);
+        d.smoothed_loss()
+    };
+    for (w, l) in smoothed.iter() {
+        assert!(*l > 0.15, "{w}: smoothed loss {l}");
+    }
 }

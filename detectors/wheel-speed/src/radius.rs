@@ -40,7 +40,7 @@
 
 use alloc::vec::Vec;
 
-use itpms_core::decision::{Cusum, gaussian_shift_llr};
+use itpms_core::decision::{CommonLossBand, Cusum, gaussian_shift_llr};
 use itpms_core::estimation::Rls;
 use itpms_core::inputs::TickClock;
 use itpms_core::model::{WARM_UP_PARTS, WarmTyres};
@@ -149,6 +149,10 @@ pub struct RadiusParams {
     pub gps_min_fixes: u64,
     /// CUSUM threshold of the detector's own decision.
     pub cusum_threshold: f64,
+    /// The loss common to all four tyres that is not tested (the fullest tyre's, in the
+    /// smoothed radii; seen only with GPS): the season's cold against the reset shrinks
+    /// every radius, the loaded axle's more.
+    pub common_loss: CommonLossBand,
 }
 
 impl Default for RadiusParams {
@@ -171,6 +175,7 @@ impl Default for RadiusParams {
             gps_smoothing_s: 300.0,
             gps_min_fixes: 600,
             cusum_threshold: 60.0,
+            common_loss: CommonLossBand::default(),
         }
     }
 }
@@ -277,6 +282,7 @@ impl RadiusParams {
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         Error::check_positive("smoothing_s", self.smoothing_s)?;
         Error::check_positive("gps_smoothing_s", self.gps_smoothing_s)?;
+        self.common_loss.check()?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
         let axle = Rls::new(SVector::zeros(), 1.0, 1.0)?;
@@ -731,6 +737,10 @@ impl Detector for RadiusDeviation {
         };
         let moments = self.block_moments;
         self.block_moments = PerWheel::splat(Welford::default());
+        // The smoothed losses, and the part of them common to all four (nothing without
+        // GPS: the fullest tyre is the relative radii's zero).
+        let losses = self.pressure_change().map(|c| -c);
+        let forgiven = p.common_loss.forgiven(CommonLossBand::common_of(&losses));
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
             let side_sd = self
@@ -749,15 +759,21 @@ impl Detector for RadiusDeviation {
             // of a block's); without GPS the common part of the four radii is not seen at
             // all (the least-changed tyre is taken as unchanged), which the estimate states
             // as a spread of half the designed decrease.
-            let common = if self.absolute() {
+            let unseen = if self.absolute() {
                 0.0
             } else {
                 0.5 * car.shift[w]
             };
-            let estimate_sd = libm::sqrt(sigma * sigma * k / (2.0 - k) + common * common);
-            // Decrease `shift` against the edge of the tolerated band.
+            let estimate_sd = libm::sqrt(sigma * sigma * k / (2.0 - k) + unseen * unseen);
+            // Decrease `shift` against the edge of the tolerated band, the loss common to all
+            // four taken off while inside `common_loss`.
+            let forgiven_radius = forgiven * car.radius_per_pressure[w];
             let (tolerance, shift) = (car.tolerance[w], car.shift[w]);
-            let llr = gaussian_shift_llr(decrease - tolerance, shift - tolerance, sigma);
+            let llr = gaussian_shift_llr(
+                decrease - forgiven_radius - tolerance,
+                shift - tolerance,
+                sigma,
+            );
             self.cusum[w].update(llr, sample.time_s);
             e.add(
                 w,
