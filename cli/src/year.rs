@@ -38,7 +38,8 @@ pub struct LampEvent {
     pub false_alarm: bool,
     /// The detectors whose evidence was for the finding.
     pub contributors: Vec<String>,
-    /// Each contributor's accumulated evidence for the finding (1 = the decision level).
+    /// Each contributor's accumulated evidence for the finding (decided at
+    /// `itpms_core::DECISION_LEVEL`, 12).
     pub evidence: BTreeMap<String, f64>,
     /// Driving hours since the last reset.
     pub since_reset_h: f64,
