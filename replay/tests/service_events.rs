@@ -288,15 +288,21 @@ fn reinflation_without_reset_is_no_loss() {
     assert_quiet("re-inflation without reset", &outcome);
 }
 
+/// The tyres `t`, set at 15 degC, at `ambient_c`: their air follows the absolute
+/// temperature.
+fn at_ambient(t: &TyreCondition, ambient_c: f64) -> TyreCondition {
+    TyreCondition {
+        cold_pressure_kpa: t
+            .cold_pressure_kpa
+            .map(|p| 1e-3 * gauge_pressure_at_temperature(p * 1e3, 288.15, ambient_c + 273.15)),
+        ..*t
+    }
+}
+
 #[test]
 fn a_cold_morning_within_ten_percent_is_no_loss() {
     // Learned at 15 degC; the next drives at 1 degC: the cold pressure 6 % lower.
-    let cold = |t: &TyreCondition| TyreCondition {
-        cold_pressure_kpa: t
-            .cold_pressure_kpa
-            .map(|p| 1e-3 * gauge_pressure_at_temperature(p * 1e3, 288.15, 274.15)),
-        ..*t
-    };
+    let cold = |t: &TyreCondition| at_ambient(t, 1.0);
     assert_quiet("a cold morning", &scenario(8, cold, 1.0, false));
 }
 
@@ -307,12 +313,7 @@ fn a_cold_morning_within_ten_percent_is_no_loss() {
 #[test]
 fn a_winter_within_ten_percent_is_no_loss() {
     let base = base_tyres(&vehicle());
-    let cold = TyreCondition {
-        cold_pressure_kpa: base
-            .cold_pressure_kpa
-            .map(|p| 1e-3 * gauge_pressure_at_temperature(p * 1e3, 288.15, 270.15)),
-        ..base
-    };
+    let cold = at_ambient(&base, -3.0);
     let loss = 1.0 - cold.cold_pressure_kpa.fl / base.cold_pressure_kpa.fl;
     assert!((0.085..0.10).contains(&loss), "{loss}");
     assert_quiet("a winter", &scenario_long(12, base, cold, -3.0, false, 15));

@@ -737,10 +737,14 @@ impl Detector for RadiusDeviation {
         };
         let moments = self.block_moments;
         self.block_moments = PerWheel::splat(Welford::default());
-        // The smoothed losses, and the part of them common to all four (nothing without
-        // GPS: the fullest tyre is the relative radii's zero).
-        let losses = self.pressure_change().map(|c| -c);
-        let forgiven = p.common_loss.forgiven(CommonLossBand::common_of(&losses));
+        // Each wheel's pressure change from its smoothed radius (and the curve's slope
+        // there), and the loss common to all four (nothing without GPS: the fullest tyre is
+        // the relative radii's zero).
+        let changes =
+            PerWheel::from_fn(|w| car.pressure_curve[w].pressure_change(self.smoothed[w] + offset));
+        let forgiven = p
+            .common_loss
+            .forgiven(CommonLossBand::common_of(&changes.map(|(c, _)| -c)));
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
             let side_sd = self
@@ -780,7 +784,7 @@ impl Detector for RadiusDeviation {
                 Hypothesis::Deflation,
                 llr * DECISION_LEVEL / p.cusum_threshold,
             );
-            let (change, slope) = car.pressure_curve[w].pressure_change(self.smoothed[w] + offset);
+            let (change, slope) = changes[w];
             e.set_magnitude(
                 w,
                 Hypothesis::Deflation,
