@@ -95,8 +95,8 @@ pub use sample::{Block, Gear, ToothTimes, VehicleSample};
 pub use signal::{Signal, SignalId, SignalSet};
 pub use state::{StateReader, StateWriter};
 pub use vehicle::{
-    AxleDescription, RoadLoad, SensorFit, TorsionDescription, TyreConstruction, TyreDescription,
-    TyreSize, VehicleDescription,
+    AxleDescription, BodyAccelerometers, RoadLoad, SensorFit, TorsionDescription, TyreConstruction,
+    TyreDescription, TyreSize, VehicleDescription,
 };
 pub use wheel::{Axle, Pattern, PerWheel, Side, Wheel, WheelSet};
 pub use zone::{OperatingZone, Trapezoid};

@@ -155,6 +155,14 @@ pub struct VehicleSample<'a> {
     pub chassis_accel_high_rate: PerWheel<Option<Block<'a>>>,
     /// High-rate road-input blocks (road height under each wheel), m.
     pub road_input_high_rate: PerWheel<Option<Block<'a>>>,
+    /// High-rate suspension-deflection (ride-height) blocks, body minus wheel position, m:
+    /// what the ride-height sensors of cars with adaptive dampers or air suspension give,
+    /// each with its linkage's offset.
+    pub suspension_deflection_high_rate: PerWheel<Option<Block<'a>>>,
+    /// High-rate body vertical acceleration at the rear centre, m/s^2, positive up, on cars
+    /// with three body accelerometers (front left, front right, rear centre): their rear
+    /// corners' [`chassis_accel_high_rate`](Self::chassis_accel_high_rate) are absent.
+    pub chassis_accel_rear_centre_high_rate: Option<Block<'a>>,
 }
 
 fn all_finite(signals: &PerWheel<Signal<f64>>) -> bool {
@@ -226,7 +234,45 @@ impl VehicleSample<'_> {
                 .all(|(_, b)| b.is_some_and(|b| b.is_well_formed())),
             SignalId::HighRateRoadInput,
         );
+        add(
+            self.suspension_deflection_high_rate
+                .iter()
+                .all(|(_, b)| b.is_some_and(|b| b.is_well_formed())),
+            SignalId::HighRateSuspensionDeflection,
+        );
+        add(
+            self.chassis_accel_rear_centre_high_rate
+                .is_some_and(|b| b.is_well_formed()),
+            SignalId::HighRateRearCentreAccel,
+        );
         set
+    }
+
+    /// The vehicle's speed, m/s: the bus's reference speed, else the mean of the four wheel
+    /// speeds times `rolling_radius_m` (NaN if a wheel speed is not valid either).
+    ///
+    /// ```
+    /// use itpms_core::{PerWheel, Signal, VehicleSample};
+    /// let mut s = VehicleSample {
+    ///     wheel_speed_radps: PerWheel::splat(Signal::Valid(50.0)),
+    ///     ..VehicleSample::default()
+    /// };
+    /// assert!((s.speed_mps(0.3) - 15.0).abs() < 1e-12);
+    /// s.vehicle_speed_mps = Signal::Valid(14.0);
+    /// assert_eq!(s.speed_mps(0.3), 14.0);
+    /// ```
+    pub fn speed_mps(&self, rolling_radius_m: f64) -> f64 {
+        if let Some(v) = self.vehicle_speed_mps.finite() {
+            return v;
+        }
+        let mut sum = 0.0;
+        for (_, s) in self.wheel_speed_radps.iter() {
+            match s.finite() {
+                Some(w) => sum += w,
+                None => return f64::NAN,
+            }
+        }
+        0.25 * sum * rolling_radius_m
     }
 
     /// Whether the brake, ABS or ESC reports activity this tick.
@@ -255,6 +301,9 @@ impl VehicleSample<'_> {
             tooth_times: self.tooth_times.mirrored_left_right(),
             chassis_accel_high_rate: self.chassis_accel_high_rate.mirrored_left_right(),
             road_input_high_rate: self.road_input_high_rate.mirrored_left_right(),
+            suspension_deflection_high_rate: self
+                .suspension_deflection_high_rate
+                .mirrored_left_right(),
             ..*self
         }
     }

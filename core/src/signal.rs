@@ -134,11 +134,16 @@ pub enum SignalId {
     HighRateRoadInput,
     /// The wheels' rotation counted by their ABS pulse counters.
     WheelAngle,
+    /// High-rate suspension-deflection (ride-height) blocks.
+    HighRateSuspensionDeflection,
+    /// High-rate body vertical acceleration at the rear centre (cars with three body
+    /// accelerometers: front left, front right, rear centre).
+    HighRateRearCentreAccel,
 }
 
 impl SignalId {
     /// Every signal identifier.
-    pub const ALL: [SignalId; 20] = [
+    pub const ALL: [SignalId; 22] = [
         SignalId::WheelSpeed,
         SignalId::SteeringWheelAngle,
         SignalId::YawRate,
@@ -159,6 +164,8 @@ impl SignalId {
         SignalId::Door,
         SignalId::HighRateRoadInput,
         SignalId::WheelAngle,
+        SignalId::HighRateSuspensionDeflection,
+        SignalId::HighRateRearCentreAccel,
     ];
 
     /// The snake-case name used in files and messages.
@@ -184,6 +191,8 @@ impl SignalId {
             SignalId::Door => "door",
             SignalId::HighRateRoadInput => "high_rate_road_input",
             SignalId::WheelAngle => "wheel_angle",
+            SignalId::HighRateSuspensionDeflection => "high_rate_suspension_deflection",
+            SignalId::HighRateRearCentreAccel => "high_rate_rear_centre_accel",
         }
     }
 }
@@ -290,7 +299,10 @@ mod tests {
         assert_eq!(SignalSet::from_bits(1 << SignalId::ALL.len()), None);
         assert_eq!(have.union(req), req);
         assert_eq!(req.difference(have), SignalSet::of(&[SignalId::GpsSpeed]));
-        assert_eq!(SignalId::ALL.len(), SignalId::WheelAngle as usize + 1);
+        assert_eq!(
+            SignalId::ALL.len(),
+            SignalId::HighRateRearCentreAccel as usize + 1
+        );
     }
 
     #[test]

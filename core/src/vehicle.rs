@@ -355,6 +355,19 @@ impl Default for AxleDescription {
     }
 }
 
+/// Where a car's body (chassis) vertical accelerometers sit.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BodyAccelerometers {
+    /// One above each corner.
+    #[default]
+    Corners,
+    /// Three: above the front left and front right corners and at the rear centre (the rear
+    /// corners' own are absent; the rear centre one is
+    /// [`VehicleSample::chassis_accel_rear_centre_high_rate`](crate::VehicleSample::chassis_accel_rear_centre_high_rate)).
+    FrontCornersRearCentre,
+}
+
 /// The sensors fitted, and their quality.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -402,14 +415,23 @@ pub struct SensorFit {
     pub gps_outage_interval_s: f64,
     /// Mean GPS outage duration, s.
     pub gps_outage_mean_s: f64,
-    /// Whether per-corner chassis vertical acceleration and suspension deflection are fitted.
+    /// Whether chassis vertical accelerometers (as `body_accelerometers` says) and, with
+    /// `ride_height`, suspension deflection sensors are fitted.
     pub chassis_sensors: bool,
+    /// Where the body accelerometers sit: one above each corner, or three (front left,
+    /// front right, rear centre) as many cars with adaptive dampers have.
+    pub body_accelerometers: BodyAccelerometers,
+    /// Whether the suspension deflection (ride height) is measured at each corner, at the
+    /// chassis acceleration's rate, with `chassis_sensors`.
+    pub ride_height: bool,
     /// Chassis acceleration rate, Hz.
     pub chassis_accel_hz: f64,
     /// Chassis acceleration noise (sd), m/s^2.
     pub chassis_accel_noise_mps2: f64,
     /// Suspension deflection noise (sd), m.
     pub suspension_deflection_noise_m: f64,
+    /// Offset of each ride-height sensor (sd over sensors), m: its linkage's fitting.
+    pub suspension_deflection_offset_sd_m: f64,
     /// Whether a road-preview sensor (or a test rig) provides the road height under each
     /// wheel.
     pub road_preview: bool,
@@ -442,9 +464,12 @@ impl Default for SensorFit {
             gps_outage_interval_s: 900.0,
             gps_outage_mean_s: 40.0,
             chassis_sensors: true,
+            body_accelerometers: BodyAccelerometers::Corners,
+            ride_height: true,
             chassis_accel_hz: 500.0,
             chassis_accel_noise_mps2: 0.05,
             suspension_deflection_noise_m: 0.0005,
+            suspension_deflection_offset_sd_m: 0.003,
             road_preview: false,
             road_preview_noise_m: 0.0005,
         }
@@ -966,6 +991,10 @@ fn check_sensors(s: &SensorFit) -> Result<(), Error> {
         (
             "sensors.suspension_deflection_noise_m",
             s.suspension_deflection_noise_m,
+        ),
+        (
+            "sensors.suspension_deflection_offset_sd_m",
+            s.suspension_deflection_offset_sd_m,
         ),
         ("sensors.road_preview_noise_m", s.road_preview_noise_m),
     ] {

@@ -20,6 +20,8 @@ struct Recorded {
     wheel: PerWheel<Option<OwnedBlock>>,
     chassis: PerWheel<Option<OwnedBlock>>,
     road: PerWheel<Option<OwnedBlock>>,
+    deflection: PerWheel<Option<OwnedBlock>>,
+    rear_centre: Option<OwnedBlock>,
     teeth: PerWheel<Option<(u16, Vec<f64>)>>,
 }
 
@@ -57,6 +59,8 @@ impl Recording {
                 tooth_times: PerWheel::splat(None),
                 chassis_accel_high_rate: PerWheel::splat(None),
                 road_input_high_rate: PerWheel::splat(None),
+                suspension_deflection_high_rate: PerWheel::splat(None),
+                chassis_accel_rear_centre_high_rate: None,
                 ..VehicleSample::default()
             };
             sample.time_s = s.time_s;
@@ -81,6 +85,8 @@ impl Recording {
                 wheel: PerWheel::from_fn(|w| own(&s.wheel_speed_high_rate[w])),
                 chassis: PerWheel::from_fn(|w| own(&s.chassis_accel_high_rate[w])),
                 road: PerWheel::from_fn(|w| own(&s.road_input_high_rate[w])),
+                deflection: PerWheel::from_fn(|w| own(&s.suspension_deflection_high_rate[w])),
+                rear_centre: own(&s.chassis_accel_rear_centre_high_rate),
                 teeth: PerWheel::from_fn(|w| {
                     s.tooth_times[w].map(|t| (t.teeth_per_revolution, t.edge_times_s.to_vec()))
                 }),
@@ -115,11 +121,13 @@ impl Recording {
             s.wheel_speed_high_rate[w] = borrow(&r.wheel[w]);
             s.chassis_accel_high_rate[w] = borrow(&r.chassis[w]);
             s.road_input_high_rate[w] = borrow(&r.road[w]);
+            s.suspension_deflection_high_rate[w] = borrow(&r.deflection[w]);
             s.tooth_times[w] = r.teeth[w].as_ref().map(|(n, e)| ToothTimes {
                 teeth_per_revolution: *n,
                 edge_times_s: e,
             });
         }
+        s.chassis_accel_rear_centre_high_rate = borrow(&r.rear_centre);
         Some(s)
     }
 

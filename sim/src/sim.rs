@@ -19,7 +19,7 @@ use crate::faults::{ClockMode, Fault, FaultKind, LoadPlace, SensorId, SensorMode
 use crate::rng::Stream;
 use crate::road::Road;
 use crate::tyre_wheel::WheelRotation;
-use itpms_core::{DrivenAxle, VehicleDescription};
+use itpms_core::{BodyAccelerometers, DrivenAxle, VehicleDescription};
 
 /// Integration step, s.
 pub const STEP_S: f64 = 1e-3;
@@ -275,6 +275,14 @@ pub struct Simulator {
     teeth: PerWheel<Vec<f64>>,
     hr_chassis: PerWheel<Vec<f64>>,
     hr_road: PerWheel<Vec<f64>>,
+    /// High-rate suspension deflection (ride height).
+    hr_deflection: PerWheel<Vec<f64>>,
+    /// High-rate body acceleration at the rear centre (three body accelerometers).
+    hr_rear_centre: Vec<f64>,
+    /// Each ride-height sensor's offset (its linkage), m.
+    deflection_offset_m: PerWheel<f64>,
+    /// Noise of the ride-height sensors (its own stream: the other sensors' draws stay).
+    deflection_noise: Stream,
     block_start_s: f64,
     chassis_start_s: f64,
     r_nominal_m: f64,
@@ -331,6 +339,10 @@ impl Simulator {
                 STEP_S,
                 &mut wheel_rng,
             )
+        });
+        let mut offset_rng = Stream::new(seed, 14);
+        let deflection_offset_m = PerWheel::from_fn(|_| {
+            v.sensors.suspension_deflection_offset_sd_m * offset_rng.normal()
         });
         let mut bias_rng = Stream::new(seed, 12);
         let s = &v.sensors;
@@ -480,6 +492,10 @@ impl Simulator {
             teeth: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
             hr_chassis: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
             hr_road: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
+            hr_deflection: PerWheel::from_fn(|_| Vec::with_capacity(BLOCK_CAPACITY)),
+            hr_rear_centre: Vec::with_capacity(BLOCK_CAPACITY),
+            deflection_offset_m,
+            deflection_noise: Stream::new(seed, 15),
             block_start_s: 0.0,
             chassis_start_s: 0.0,
             r_nominal_m,
@@ -545,6 +561,13 @@ impl Simulator {
     }
 
     /// Sprung mass over each corner, kg.
+    /// The suspension deflection a ride-height sensor reads at corner `w` (body minus wheel
+    /// position, with its offset), m, without its noise.
+    fn deflection_m(&self, w: Wheel) -> f64 {
+        let x = &self.corners[w].x;
+        x.x - x.z + self.static_deflection_m[w] + self.deflection_offset_m[w]
+    }
+
     fn corner_sprung_masses(&self) -> PerWheel<f64> {
         let v = &self.cfg.vehicle;
         let l = v.wheelbase_m;
@@ -779,7 +802,9 @@ impl Simulator {
             self.teeth[w].clear();
             self.hr_chassis[w].clear();
             self.hr_road[w].clear();
+            self.hr_deflection[w].clear();
         }
+        self.hr_rear_centre.clear();
         self.block_start_s = self.t;
         self.chassis_start_s = self.t;
     }
@@ -1031,14 +1056,34 @@ impl Simulator {
         let every = (1000.0 / veh.sensors.chassis_accel_hz).round().max(1.0) as u64;
         if veh.sensors.chassis_sensors && self.step_count.is_multiple_of(every) {
             let sd = veh.sensors.chassis_accel_noise_mps2;
+            let three =
+                veh.sensors.body_accelerometers == BodyAccelerometers::FrontCornersRearCentre;
+            let rear_centre = 0.5 * (self.corners.rl.accel + self.corners.rr.accel);
+            if self.hr_chassis.fl.is_empty() {
+                self.chassis_start_s = self.t;
+            }
             for w in Wheel::ALL {
-                let v = self.corners[w].accel + sd * self.noise.normal();
-                let buf = &mut self.hr_chassis[w];
-                if buf.is_empty() {
-                    self.chassis_start_s = self.t;
+                // The same draws with either placement: the rear centre takes the left's.
+                let noise = sd * self.noise.normal();
+                if three && w.axle() == itpms_core::Axle::Rear {
+                    let buf = &mut self.hr_rear_centre;
+                    if w == Wheel::RL && buf.len() < buf.capacity() {
+                        buf.push(rear_centre + noise);
+                    }
+                } else {
+                    let buf = &mut self.hr_chassis[w];
+                    if buf.len() < buf.capacity() {
+                        buf.push(self.corners[w].accel + noise);
+                    }
                 }
-                if buf.len() < buf.capacity() {
-                    buf.push(v);
+                if veh.sensors.ride_height {
+                    let d = self.deflection_m(w)
+                        + veh.sensors.suspension_deflection_noise_m
+                            * self.deflection_noise.normal();
+                    let buf = &mut self.hr_deflection[w];
+                    if buf.len() < buf.capacity() {
+                        buf.push(d);
+                    }
                 }
                 if veh.sensors.road_preview {
                     let h = self.corners[w].road
@@ -1164,7 +1209,9 @@ impl Simulator {
             self.teeth[w].clear();
             self.hr_chassis[w].clear();
             self.hr_road[w].clear();
+            self.hr_deflection[w].clear();
         }
+        self.hr_rear_centre.clear();
         self.truth.reset = false;
         self.truth.ignition_restart = false;
         while self.t + 0.5 * STEP_S < self.next_tick_s {
@@ -1240,18 +1287,22 @@ impl Simulator {
             }
         }
         let chassis = PerWheel::from_fn(|w| self.hr_chassis[w].last().copied());
+        let three = s.body_accelerometers == BodyAccelerometers::FrontCornersRearCentre;
         let mut chassis_accel = PerWheel::splat(Signal::Absent);
         let mut deflection = PerWheel::splat(Signal::Absent);
         if s.chassis_sensors {
             for w in Wheel::ALL {
                 chassis_accel[w] = match chassis[w] {
+                    _ if three && w.axle() == itpms_core::Axle::Rear => Signal::Absent,
                     Some(v) => self.faulted(SensorId::ChassisAccel(w), v, 3.0),
                     None => Signal::Invalid,
                 };
-                let c = &self.corners[w];
-                let d = c.x.x - c.x.z + self.static_deflection_m[w];
-                deflection[w] =
-                    Signal::Valid(d + s.suspension_deflection_noise_m * self.noise.normal());
+                // The draw is taken without ride height too: the other signals' noise stays.
+                let d =
+                    self.deflection_m(w) + s.suspension_deflection_noise_m * self.noise.normal();
+                if s.ride_height {
+                    deflection[w] = Signal::Valid(d);
+                }
             }
         }
         let road = PerWheel::from_fn(|w| self.corners[w].road);
@@ -1350,6 +1401,22 @@ impl Simulator {
                     values,
                 })
             }),
+            suspension_deflection_high_rate: PerWheel::from_fn(|w| {
+                let values = self.hr_deflection[w].as_slice();
+                (!values.is_empty()).then_some(Block {
+                    start_time_s: self.chassis_start_s + shift,
+                    sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,
+                    values,
+                })
+            }),
+            chassis_accel_rear_centre_high_rate: {
+                let values = self.hr_rear_centre.as_slice();
+                (!values.is_empty()).then_some(Block {
+                    start_time_s: self.chassis_start_s + shift,
+                    sample_period_s: 1.0 / veh.sensors.chassis_accel_hz,
+                    values,
+                })
+            },
         };
         Tick {
             sample,

@@ -168,7 +168,7 @@ impl CornerFeed {
             };
             *slot = Some((u, y));
         }
-        let speed = self.speed_mps(sample);
+        let speed = sample.speed_mps(self.rolling_radius_m);
         let valid = speed >= self.params.min_speed_mps;
         for (slot, w) in blocks.into_iter().zip(Wheel::ALL) {
             let Some((u, y)) = slot else { continue };
@@ -195,20 +195,6 @@ impl CornerFeed {
             return Ok(true);
         }
         Ok(false)
-    }
-
-    fn speed_mps(&self, sample: &VehicleSample<'_>) -> f64 {
-        if let Some(v) = sample.vehicle_speed_mps.finite() {
-            return v;
-        }
-        let mut sum = 0.0;
-        for (_, s) in sample.wheel_speed_radps.iter() {
-            match s.finite() {
-                Some(w) => sum += w,
-                None => return f64::NAN,
-            }
-        }
-        0.25 * sum * self.rolling_radius_m
     }
 }
 

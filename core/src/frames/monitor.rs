@@ -3,10 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::decision::{Cusum, gaussian_shift_llr};
+use crate::decision::{LearnedTests, gaussian_shift_llr};
 use crate::error::Error;
 use crate::evidence::{DECISION_LEVEL, Evidence, Hypothesis, Magnitude};
-use crate::inputs::Welford;
 use crate::model::Ratios;
 use crate::wheel::Wheel;
 
@@ -80,7 +79,7 @@ impl MonitorParams {
 }
 
 /// Numbers in a [`CornerMonitor`] snapshot ([`CornerMonitor::to_parts`]).
-pub const MONITOR_PARTS: usize = 19;
+pub const MONITOR_PARTS: usize = LearnedTests::<3, 4>::PARTS;
 
 /// The hypotheses a [`CornerMonitor`] tests, in its order.
 pub const MONITORED: [Hypothesis; 4] = [
@@ -119,10 +118,7 @@ pub const MONITORED: [Hypothesis; 4] = [
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CornerMonitor {
     params: MonitorParams,
-    learning: [Welford; 3],
-    learned: bool,
-    settled: u32,
-    tests: [Cusum; 4],
+    state: LearnedTests<3, 4>,
     last: [f64; 3],
 }
 
@@ -130,13 +126,9 @@ impl CornerMonitor {
     /// A monitor that learns first.
     pub fn new(params: MonitorParams) -> Result<Self, Error> {
         params.check()?;
-        let c = Cusum::new(params.cusum_threshold)?;
         Ok(CornerMonitor {
             params,
-            learning: [Welford::default(); 3],
-            learned: false,
-            settled: 0,
-            tests: [c; 4],
+            state: LearnedTests::new(params.cusum_threshold)?,
             last: [f64::NAN; 3],
         })
     }
@@ -148,7 +140,7 @@ impl CornerMonitor {
 
     /// Whether learning has ended.
     pub fn learned(&self) -> bool {
-        self.learned
+        self.state.learned
     }
 
     fn indicators(r: &Ratios) -> [f64; 3] {
@@ -172,26 +164,27 @@ impl CornerMonitor {
         if x.iter().any(|v| !v.is_finite()) {
             return None;
         }
-        if self.settled < self.params.settle_blocks {
-            self.settled += 1;
+        let state = &mut self.state;
+        if state.settled < self.params.settle_blocks {
+            state.settled += 1;
             return None;
         }
-        if !self.learned {
-            for (w, v) in self.learning.iter_mut().zip(x) {
+        if !state.learned {
+            for (w, v) in state.learning.iter_mut().zip(x) {
                 w.add(v);
             }
-            if self
+            if state
                 .learning
                 .iter()
                 .all(|w| w.n >= u64::from(self.params.learn_blocks))
             {
-                self.learned = true;
+                state.learned = true;
             }
             return None;
         }
         let p = &self.params;
         let mut d = [0.0; 3];
-        for ((d, x), w) in d.iter_mut().zip(x).zip(&self.learning) {
+        for ((d, x), w) in d.iter_mut().zip(x).zip(&self.state.learning) {
             *d = x - w.mean;
         }
         self.last = d;
@@ -209,7 +202,7 @@ impl CornerMonitor {
         for (i, ((l, (x, shift, sd)), test)) in llr
             .iter_mut()
             .zip(cases)
-            .zip(self.tests.iter_mut())
+            .zip(self.state.tests.iter_mut())
             .enumerate()
         {
             if i > 0 && !p.test_suspension {
@@ -226,7 +219,7 @@ impl CornerMonitor {
     pub fn alarm(&self, hypothesis: Hypothesis) -> bool {
         MONITORED
             .iter()
-            .zip(&self.tests)
+            .zip(&self.state.tests)
             .any(|(h, t)| *h == hypothesis && t.alarm())
     }
 
@@ -263,53 +256,22 @@ impl CornerMonitor {
     /// The standard deviation of each indicator over the learning blocks, at least
     /// `sd_floor` (log units: about a relative change).
     fn learned_sd(&self) -> [f64; 3] {
-        self.learning
+        self.state
+            .learning
             .map(|w| libm::sqrt(w.variance()).max(self.params.sd_floor))
     }
 
     /// The state as numbers, for snapshots.
     pub fn to_parts(&self) -> [f64; MONITOR_PARTS] {
-        let mut out = [0.0; MONITOR_PARTS];
-        let mut values = self
-            .learning
-            .iter()
-            .flat_map(|w| w.to_parts())
-            .chain([
-                if self.learned { 1.0 } else { 0.0 },
-                f64::from(self.settled),
-            ])
-            .chain(
-                self.tests
-                    .iter()
-                    .flat_map(|t| [t.statistic(), t.change_time_s()]),
-            );
-        for o in out.iter_mut() {
-            *o = values.next().unwrap_or(f64::NAN);
-        }
+        let mut out = [f64::NAN; MONITOR_PARTS];
+        self.state.to_parts(&mut out);
         out
     }
 
     /// Rebuilds from [`CornerMonitor::to_parts`].
     pub fn restore(&mut self, parts: &[f64; MONITOR_PARTS]) -> Result<(), Error> {
-        let mut next = *self;
-        let mut it = parts.iter().copied();
-        let mut take = || it.next().unwrap_or(f64::NAN);
-        for w in next.learning.iter_mut() {
-            *w = Welford::from_parts([take(), take(), take()]);
-        }
-        next.learned = take() == 1.0;
-        let settled = take();
-        next.settled = if settled.is_finite() && settled >= 0.0 {
-            settled.min(f64::from(u32::MAX)) as u32
-        } else {
-            0
-        };
-        for t in next.tests.iter_mut() {
-            let (s, c) = (take(), take());
-            t.restore(s, c)?;
-        }
-        next.last = [f64::NAN; 3];
-        *self = next;
+        self.state.restore(parts)?;
+        self.last = [f64::NAN; 3];
         Ok(())
     }
 }

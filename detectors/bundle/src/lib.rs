@@ -14,7 +14,8 @@
 //! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
 //!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
 //!   road-input signal; `chassis-spectrum`, `uio` and `kalman-input` for cars with per-corner chassis
-//!   accelerometers.
+//!   accelerometers; `force-balance` (spring and damper faults) for cars with ride-height
+//!   sensors and body accelerometers.
 //!
 //! With the `typetag` feature, `DetectorConfig` also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
@@ -53,6 +54,7 @@ use itpms_cls::ClsParams;
 use itpms_core::{Detector, VehicleDescription};
 use itpms_ct_rls::CtParams;
 use itpms_dt_rls::DtParams;
+use itpms_force_balance::ForceBalanceParams;
 use itpms_kalman_input::KalmanInputParams;
 use itpms_load_sensitivity::LoadParams;
 use itpms_supervisor::{Supervisor, SupervisorParams};
@@ -230,6 +232,16 @@ impl DetectorParams for KalmanInputParams {
     }
 }
 
+impl DetectorParams for ForceBalanceParams {
+    const TAG: &'static str = "force-balance";
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
+    }
+}
+
 impl DetectorParams for ChassisSpectrumParams {
     const TAG: &'static str = "chassis-spectrum";
     fn build_detector(
@@ -292,6 +304,7 @@ impl Registry {
         let _ = r.register::<ChassisSpectrumParams>();
         let _ = r.register::<UioParams>();
         let _ = r.register::<KalmanInputParams>();
+        let _ = r.register::<ForceBalanceParams>();
         r
     }
 
@@ -470,6 +483,8 @@ typetag_impl!(DtParams, "dt-rls");
 typetag_impl!(ClsParams, "cls");
 #[cfg(feature = "typetag")]
 typetag_impl!(ChassisSpectrumParams, "chassis-spectrum");
+#[cfg(feature = "typetag")]
+typetag_impl!(ForceBalanceParams, "force-balance");
 #[cfg(feature = "typetag")]
 typetag_impl!(UioParams, "uio");
 #[cfg(feature = "typetag")]

@@ -168,6 +168,9 @@ fn model_based_detectors_configure_from_a_file() {
         type = "kalman-input"
         [detector.filter]
         road_pole_radps = 5.0
+        [[detector]]
+        type = "force-balance"
+        filter_hz = 6.0
         "#,
     )
     .unwrap()
@@ -181,8 +184,14 @@ fn model_based_detectors_configure_from_a_file() {
             "cls",
             "chassis-spectrum",
             "uio",
-            "kalman-input"
+            "kalman-input",
+            "force-balance"
         ]
+    );
+    let e = build_err("[[detector]]\ntype = \"force-balance\"\nspring_shift = 0.01\n");
+    assert!(
+        e.contains("force-balance") && e.contains("spring_shift"),
+        "{e}"
     );
     let e = build_err("[[detector]]\ntype = \"chassis-spectrum\"\nshift = 0.01\n");
     assert!(e.contains("chassis-spectrum") && e.contains("shift"), "{e}");

@@ -177,8 +177,8 @@ pub fn random_input_is_safe(make: impl Fn() -> Box<dyn Detector>, cases: u32) {
     }
 }
 
-/// Runs `cases` random sequences of ticks carrying high-rate road-input and
-/// chassis-acceleration blocks (random lengths, periods, start times and values, NaN and
+/// Runs `cases` random sequences of ticks carrying high-rate road-input (also as the
+/// suspension deflection), chassis-acceleration and rear-centre body-acceleration blocks (random lengths, periods, start times and values, NaN and
 /// infinities included) through fresh detectors from `make`: no panic, finite evidence,
 /// neutral when unavailable.
 pub fn block_inputs_are_safe(make: impl Fn() -> Box<dyn Detector>, cases: u32) {
@@ -217,8 +217,12 @@ pub fn block_inputs_are_safe(make: impl Fn() -> Box<dyn Detector>, cases: u32) {
                 wheel_speed_radps: PerWheel::splat(Signal::Valid(speed / 0.31)),
                 vehicle_speed_mps: Signal::Valid(*speed),
                 door_open: Signal::Valid(*door),
+                accel_lat_mps2: Signal::Valid(0.5),
+                accel_long_mps2: Signal::Valid(-0.2),
                 road_input_high_rate: PerWheel::splat(Some(ub)),
+                suspension_deflection_high_rate: PerWheel::splat(Some(ub)),
                 chassis_accel_high_rate: PerWheel::splat(Some(yb)),
+                chassis_accel_rear_centre_high_rate: Some(yb),
                 ..VehicleSample::default()
             };
             let e = d.update(&sample, &ctx);
