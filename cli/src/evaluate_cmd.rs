@@ -110,8 +110,8 @@ impl Wrong {
     pub(crate) fn class(self) -> String {
         match self {
             Wrong::Tyres(s, pct) => format!("tyres -{pct} % {:?}", s.pattern()).to_lowercase(),
-            Wrong::Spring(_) => "spring".into(),
-            Wrong::Damper(_) => "damper".into(),
+            Wrong::Spring(w) => format!("spring {w}"),
+            Wrong::Damper(w) => format!("damper {w}"),
             Wrong::Nothing => "fault-free".into(),
         }
     }
