@@ -173,7 +173,8 @@ pub struct ItpmsDiagnosis {
     /// wheel_speed, steering_wheel_angle, yaw_rate, accel_lat, accel_long, vehicle_speed,
     /// brake, slip_control, gear, gps_speed, ambient_temperature, chassis_accel,
     /// suspension_deflection, road_input, high_rate_wheel_speed, tooth_times,
-    /// high_rate_chassis_accel, door, high_rate_road_input.
+    /// high_rate_chassis_accel, door, high_rate_road_input, wheel_angle,
+    /// high_rate_suspension_deflection, high_rate_rear_centre_accel.
     pub lost_signals: u32,
 }
 

@@ -300,11 +300,7 @@ impl ForceBalance {
                 }
                 Some(b) => deflection[w] = b.values,
             }
-            let own = match self.layout {
-                BodyAccelerometers::Corners => true,
-                BodyAccelerometers::FrontCornersRearCentre => w.axle() == itpms_core::Axle::Front,
-            };
-            if own {
+            if own_accelerometer(self.layout, w) {
                 match sample.chassis_accel_high_rate[w] {
                     None => return missing(SignalId::HighRateChassisAccel),
                     Some(b) if !lines_up(&b) => {
@@ -370,8 +366,7 @@ impl ForceBalance {
                 let fd = &mut f.deflection[w];
                 fd.step_linear(data.deflection[w].get(k).copied().unwrap_or(f64::NAN), dt);
                 d[w] = [MM * fd.derivative(0), MM * fd.derivative(1)];
-                let own = !pair || w.axle() == itpms_core::Axle::Front;
-                if own {
+                if own_accelerometer(self.layout, w) {
                     f.accel[w].step_linear(data.accel[w].get(k).copied().unwrap_or(f64::NAN), dt);
                 }
             }
@@ -387,7 +382,7 @@ impl ForceBalance {
                 continue;
             }
             for w in Wheel::ALL {
-                if !pair || w.axle() == itpms_core::Axle::Front {
+                if own_accelerometer(self.layout, w) {
                     let [x, v] = d[w];
                     self.corners[w].add(&[x, v, y0, y1, x0, x1, 1.0], f.accel[w].derivative(0));
                 }
@@ -414,7 +409,7 @@ impl ForceBalance {
         let mut out = PerWheel::splat(None);
         let pair = self.layout == BodyAccelerometers::FrontCornersRearCentre;
         for w in Wheel::ALL {
-            if pair && w.axle() == itpms_core::Axle::Rear {
+            if !own_accelerometer(self.layout, w) {
                 continue;
             }
             if let Some(e) = self.corners[w].solve(inflation) {
@@ -566,5 +561,14 @@ impl Detector for ForceBalance {
         next.forget_blocks();
         *self = next;
         Ok(())
+    }
+}
+
+/// Whether corner `w` has its own body accelerometer in `layout` (else the rear centre one
+/// feels it with its neighbour).
+fn own_accelerometer(layout: BodyAccelerometers, w: Wheel) -> bool {
+    match layout {
+        BodyAccelerometers::Corners => true,
+        BodyAccelerometers::FrontCornersRearCentre => w.axle() == itpms_core::Axle::Front,
     }
 }
