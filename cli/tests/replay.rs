@@ -312,9 +312,9 @@ fn the_state_carries_the_supervisor_over_ignition_cycles_and_refuses_another_set
     // The lamp is latched over the next ignition cycle (until a reset).
     let after = run(&["replay", s(&one), "--state", s(&state), "--json"]);
     assert_eq!(changes(&after)[0][1], true, "{:?}", changes(&after)[0]);
-    // A state of another detector set is refused, naming why.
+    // A state of a detector set with none of these detectors is refused, naming why.
     let cfg = temp("state-config.toml");
-    std::fs::write(&cfg, "[[detector]]\ntype = \"radius-deviation\"\n").unwrap();
+    std::fs::write(&cfg, "[[detector]]\ntype = \"beta-comparator\"\n").unwrap();
     let out = itpms(&["replay", s(&one), "--state", s(&state), "--config", s(&cfg)]);
     let err = String::from_utf8_lossy(&out.stderr);
     println!("another set: {err}");

@@ -98,9 +98,13 @@ def test_a_foreign_or_damaged_snapshot_is_refused_naming_why(puncture_table):
     damaged[len(damaged) // 2] ^= 0xFF
     with pytest.raises(itpms.ItpmsError, match="refused"):
         itpms.Supervisor().restore(bytes(damaged))
-    other = itpms.Supervisor(config={"detector": [{"type": "radius-deviation"}]})
+    # A configuration with none of its detectors is refused; one with some of them restores
+    # those (the others start afresh).
+    other = itpms.Supervisor(config={"detector": [{"type": "beta-comparator"}]})
     with pytest.raises(itpms.ItpmsError, match="refused"):
         other.restore(snap)
+    fewer = itpms.Supervisor(config={"detector": [{"type": "radius-deviation"}]})
+    fewer.restore(snap)
 
 
 def test_configurations_from_a_file_text_or_dict_and_fleet_vehicles(tmp_path):

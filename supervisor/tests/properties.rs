@@ -481,24 +481,69 @@ proptest! {
     }
 }
 
+/// Each detector's own state bytes.
+fn detector_states(s: &Supervisor) -> Vec<(String, Vec<u8>)> {
+    s.detectors()
+        .iter()
+        .map(|d| {
+            let mut b = Vec::new();
+            d.snapshot(&mut b);
+            (d.name().to_string(), b)
+        })
+        .collect()
+}
+
 #[test]
-fn a_snapshot_of_other_detectors_is_refused_with_a_reason() {
-    let a = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+fn a_snapshot_of_other_detectors_restores_those_it_holds() {
+    let mut a = Supervisor::new(params(FusionConfig::default()), detectors()).unwrap();
+    for k in 0..50 {
+        a.update(&sample(0.01 * k as f64, [Signal::Valid(61.0); 4]));
+    }
     let bytes = a.snapshot();
+    let held = detector_states(&a);
+    // Fewer detectors (one taken out of the configuration): the others come through.
     let mut fewer = Supervisor::new(
         SupervisorParams::default(),
         detectors().into_iter().take(2).collect(),
     )
     .unwrap();
-    let e = fewer.restore(&bytes).unwrap_err().to_string();
-    assert!(e.contains("number of detectors"), "{e}");
-    let mut reversed = detectors();
-    reversed.reverse();
-    let mut other = Supervisor::new(params(FusionConfig::default()), reversed).unwrap();
-    let e = other.restore(&bytes).unwrap_err().to_string();
-    assert!(e.contains("another detector"), "{e}");
+    fewer.restore(&bytes).unwrap();
+    assert_eq!(detector_states(&fewer), held[..2]);
+    // Another order, and one more detector (added since): matched by name; the new one
+    // starts afresh.
+    let mut more = detectors();
+    more.reverse();
+    more.push(Box::new(Scripted::new(
+        "d",
+        1.0,
+        Hypothesis::Spring,
+        (5.0, 40.0),
+    )));
+    let mut other = Supervisor::new(params(FusionConfig::default()), more).unwrap();
+    other.restore(&bytes).unwrap();
+    let states = detector_states(&other);
+    for (name, state) in &held {
+        assert!(states.contains(&(name.clone(), state.clone())), "{name}");
+    }
+    let mut fresh = Vec::new();
+    Scripted::new("d", 1.0, Hypothesis::Spring, (5.0, 40.0)).snapshot(&mut fresh);
+    assert_eq!(states[3], ("d".to_string(), fresh));
+    // None in common, or cut short: refused with a reason, nothing changed.
+    let mut unrelated = Supervisor::new(
+        params(FusionConfig::default()),
+        vec![Box::new(Scripted::new(
+            "x",
+            1.0,
+            Hypothesis::Deflation,
+            (5.0, 40.0),
+        ))],
+    )
+    .unwrap();
+    let e = unrelated.restore(&bytes).unwrap_err().to_string();
+    assert!(e.contains("none of this supervisor's detectors"), "{e}");
     let e = other.restore(&bytes[..10]).unwrap_err().to_string();
     assert!(e.contains("short") || e.contains("checksum"), "{e}");
+    assert_eq!(detector_states(&other), states);
 }
 
 #[test]

@@ -304,3 +304,38 @@ fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
     );
     assert!(s.is_relearning() && s.diagnosis().malfunction);
 }
+
+/// The default set's state restores into a configuration that adds a detector (a software
+/// update that adds the force-balance detector to a car with ride height): every detector
+/// of the snapshot keeps what it learned, the new one starts afresh, and its next snapshot
+/// restores in full.
+#[test]
+fn a_configuration_with_a_detector_added_keeps_the_others_state() {
+    let (old, bytes) = driven();
+    let mut config = Config::default_set().unwrap();
+    config.detector.extend(
+        Config::from_toml("[[detector]]\ntype = \"force-balance\"\n")
+            .unwrap()
+            .detector,
+    );
+    let mut updated = config.build(&Registry::builtin()).unwrap();
+    updated.restore(&bytes).unwrap();
+    assert_eq!(updated.detectors().len(), old.detectors().len() + 1);
+    for (a, b) in old.detectors().iter().zip(updated.detectors()) {
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        a.snapshot(&mut x);
+        b.snapshot(&mut y);
+        assert_eq!((a.name(), x), (b.name(), y));
+    }
+    let lamps = |s: &Supervisor| {
+        let d = s.diagnosis();
+        (d.tell_tale, d.malfunction, d.finding)
+    };
+    assert_eq!(lamps(&updated), lamps(&old));
+    let again = updated.snapshot();
+    config
+        .build(&Registry::builtin())
+        .unwrap()
+        .restore(&again)
+        .unwrap();
+}

@@ -25,6 +25,26 @@ use crate::malfunction::{ClockState, MalfunctionState, PRESENCE_STATE_LEN, Signa
 use crate::snapshot::{SnapshotReader, SnapshotWriter};
 use crate::weighting::{Magnitudes, zero_table};
 
+/// The most detectors a snapshot may hold (a bound on what a corrupt count allocates).
+const MAX_DETECTORS: u64 = 256;
+
+/// The detectors' part of a snapshot, matched to a supervisor's detectors by name.
+struct Stored<'a> {
+    /// Per detector of the supervisor, its state in the snapshot (`None`: not held).
+    states: Vec<Option<&'a [u8]>>,
+    /// Per detector of the supervisor, its place among the snapshot's detectors.
+    index: Vec<Option<usize>>,
+    /// How many detectors the snapshot holds.
+    count: usize,
+}
+
+impl Stored<'_> {
+    /// Whether the snapshot holds exactly the supervisor's detectors, in its order.
+    fn same_set(&self) -> bool {
+        self.count == self.index.len() && self.index.iter().enumerate().all(|(i, j)| *j == Some(i))
+    }
+}
+
 /// Everything a snapshot holds besides the detectors' and the fusion rule's own states, read
 /// and checked before anything changes.
 struct Body {
@@ -37,6 +57,31 @@ struct Body {
     magnitudes: Vec<Magnitudes>,
     health: SignalHealth,
     presence: SignalPresence,
+}
+
+impl Body {
+    /// The per-detector tables put in the supervisor's order (`index` from [`Stored`]): a
+    /// detector the snapshot does not hold has accumulated nothing.
+    fn matched(mut self, index: &[Option<usize>]) -> Body {
+        fn pick<T: Clone>(from: &[T], index: &[Option<usize>], none: T) -> Vec<T> {
+            index
+                .iter()
+                .map(|j| {
+                    j.and_then(|j| from.get(j))
+                        .cloned()
+                        .unwrap_or_else(|| none.clone())
+                })
+                .collect()
+        }
+        self.accumulated = pick(&self.accumulated, index, zero_table());
+        self.magnitudes = pick(
+            &self.magnitudes,
+            index,
+            PerWheel::splat(ByHypothesis([None; Hypothesis::COUNT])),
+        );
+        self.decisions.load.suspect = pick(&self.decisions.load.suspect, index, WheelSet::EMPTY);
+        self
+    }
 }
 
 impl Supervisor {
@@ -102,10 +147,17 @@ impl Supervisor {
     }
 
     /// Restores a snapshot taken by [`snapshot`](Self::snapshot) of a supervisor with the
-    /// same detectors (names and versions) and fusion rule. On any error nothing changes.
+    /// same fusion rule. Its detectors are matched by name (each with the same state
+    /// version): a detector of this supervisor that the snapshot does not hold (one added
+    /// to the configuration since) starts afresh and learns, one the snapshot holds that
+    /// this supervisor has not is left out; when the detectors differ so, the fused evidence
+    /// in progress starts afresh too (the fusion rules keep it per detector), while the
+    /// tell-tale, the finding and every other detector's learned state come through. A
+    /// snapshot with none of this supervisor's detectors is refused. On any error nothing
+    /// changes.
     pub fn restore(&mut self, bytes: &[u8]) -> Result<(), Error> {
         let mut r = SnapshotReader::new(bytes)?;
-        let states = self.read_detector_states(&mut r)?;
+        let stored = self.read_detector_states(&mut r)?;
         let fusion_name = r.str()?;
         let fusion_state = r.bytes()?;
         if fusion_name != self.fusion.name() {
@@ -114,9 +166,9 @@ impl Supervisor {
                 "the snapshot is of another fusion rule",
             ));
         }
-        let body = self.read_body(&mut r)?;
+        let body = self.read_body(&mut r, stored.count)?.matched(&stored.index);
         r.finish()?;
-        self.restore_detectors(&states, fusion_state)?;
+        self.restore_detectors(&stored, fusion_state)?;
         self.malfunction.set_state(body.malfunction);
         self.diagnosis.tell_tale = body.decisions.tell_tale;
         self.diagnosis.malfunction = body.malfunction.lit;
@@ -130,44 +182,57 @@ impl Supervisor {
         Ok(())
     }
 
-    /// Each detector's name, version and state bytes, checked against the detectors.
-    fn read_detector_states<'a>(&self, r: &mut SnapshotReader<'a>) -> Result<Vec<&'a [u8]>, Error> {
+    /// Each detector's state in the snapshot, matched by name and checked for its version.
+    fn read_detector_states<'a>(&self, r: &mut SnapshotReader<'a>) -> Result<Stored<'a>, Error> {
         let n = r.u64()?;
-        if n != self.detectors.len() as u64 {
+        if n > MAX_DETECTORS {
             return Err(snapshot_error(
                 "supervisor",
-                "the number of detectors differs",
+                "the snapshot holds more detectors than a supervisor has",
             ));
         }
-        let mut states = Vec::with_capacity(self.detectors.len());
-        for d in &self.detectors {
-            let name = r.str()?;
-            let version = r.u64()?;
-            let state = r.bytes()?;
-            if name != d.name() {
-                return Err(snapshot_error(
-                    d.name(),
-                    "the snapshot holds another detector here",
-                ));
-            }
-            if version != u64::from(d.version()) {
-                return Err(snapshot_error(
-                    d.name(),
-                    &alloc::format!(
-                        "the snapshot holds state version {version} of this detector; this \
-                         build has version {}",
-                        d.version()
-                    ),
-                ));
-            }
-            states.push(state);
+        let mut held = Vec::with_capacity(n as usize);
+        for _ in 0..n {
+            held.push((r.str()?, r.u64()?, r.bytes()?));
         }
-        Ok(states)
+        let mut stored = Stored {
+            states: Vec::with_capacity(self.detectors.len()),
+            index: Vec::with_capacity(self.detectors.len()),
+            count: held.len(),
+        };
+        for d in &self.detectors {
+            let found = held.iter().position(|(name, _, _)| *name == d.name());
+            let state = match found.and_then(|j| held.get(j)) {
+                Some(&(_, version, state)) => {
+                    if version != u64::from(d.version()) {
+                        return Err(snapshot_error(
+                            d.name(),
+                            &alloc::format!(
+                                "the snapshot holds state version {version} of this detector; \
+                                 this build has version {}",
+                                d.version()
+                            ),
+                        ));
+                    }
+                    Some(state)
+                }
+                None => None,
+            };
+            stored.states.push(state);
+            stored.index.push(found);
+        }
+        if !self.detectors.is_empty() && stored.index.iter().all(Option::is_none) {
+            return Err(snapshot_error(
+                "supervisor",
+                "the snapshot holds none of this supervisor's detectors",
+            ));
+        }
+        Ok(stored)
     }
 
-    /// Everything after the fusion rule's state, in format order, older formats migrated.
-    fn read_body(&self, r: &mut SnapshotReader<'_>) -> Result<Body, Error> {
-        let n = self.detectors.len();
+    /// Everything after the fusion rule's state, in format order, older formats migrated,
+    /// for the snapshot's `n` detectors.
+    fn read_body(&self, r: &mut SnapshotReader<'_>, n: usize) -> Result<Body, Error> {
         let tell_tale = r.bool()?;
         let lit = r.bool()?;
         let finding = read_finding(r)?;
@@ -243,8 +308,10 @@ impl Supervisor {
     }
 
     /// Restores every detector and the fusion rule, or, on any error, none: the detectors
-    /// check their own states, so each one's present state is kept to roll back to.
-    fn restore_detectors(&mut self, states: &[&[u8]], fusion_state: &[u8]) -> Result<(), Error> {
+    /// check their own states, so each one's present state is kept to roll back to. A
+    /// detector the snapshot does not hold starts afresh, and so does the fusion rule unless
+    /// the snapshot holds exactly these detectors in this order.
+    fn restore_detectors(&mut self, stored: &Stored<'_>, fusion_state: &[u8]) -> Result<(), Error> {
         let mut backups = Vec::with_capacity(self.detectors.len());
         for d in &self.detectors {
             let mut b = Vec::new();
@@ -254,14 +321,21 @@ impl Supervisor {
         let mut fusion_backup = Vec::new();
         self.fusion.snapshot(&mut fusion_backup);
         let mut result = Ok(());
-        for (d, s) in self.detectors.iter_mut().zip(states) {
-            result = d.restore(s);
+        for (d, s) in self.detectors.iter_mut().zip(&stored.states) {
+            match s {
+                Some(s) => result = d.restore(s),
+                None => d.reset(),
+            }
             if result.is_err() {
                 break;
             }
         }
         if result.is_ok() {
-            result = self.fusion.restore(fusion_state);
+            if stored.same_set() {
+                result = self.fusion.restore(fusion_state);
+            } else {
+                self.fusion.reset();
+            }
         }
         if result.is_err() {
             for (d, b) in self.detectors.iter_mut().zip(&backups) {
