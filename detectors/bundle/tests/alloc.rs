@@ -1,5 +1,6 @@
-//! After construction, the supervisor with every default detector allocates nothing per
-//! tick: 100 000 ticks of a recorded drive under a counting global allocator.
+//! After construction, the supervisor with every default detector (and with the
+//! force-balance detector of a car with ride height) allocates nothing per tick: 100 000
+//! ticks of a recorded drive under a counting global allocator.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use std::alloc::System;
@@ -11,13 +12,24 @@ use stats_alloc::{INSTRUMENTED_SYSTEM, Region, StatsAlloc};
 #[global_allocator]
 static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 
+/// One test: the counter is global, so a second test running beside it would count here.
 #[test]
 fn the_default_pipeline_allocates_nothing_per_tick() {
+    allocates_nothing(Config::default_set().unwrap());
+    // With the force-balance detector of a car with ride height.
+    let mut config = Config::default_set().unwrap();
+    config.detector.extend(
+        Config::from_toml("[[detector]]\ntype = \"force-balance\"\n")
+            .unwrap()
+            .detector,
+    );
+    allocates_nothing(config);
+}
+
+/// Runs 100 000 ticks through the supervisor of `config` and counts the allocations.
+fn allocates_nothing(config: Config) {
     let rec = Recording::of(SimConfig::new(Cycle::Mixed, 300.0, 9)).unwrap();
-    let mut s = Config::default_set()
-        .unwrap()
-        .build(&Registry::builtin())
-        .unwrap();
+    let mut s = config.build(&Registry::builtin()).unwrap();
     // One pass to reach every code path's steady state (learning ends, windows close).
     for sample in rec.samples(0.0) {
         s.update(&sample);
