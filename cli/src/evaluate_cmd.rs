@@ -181,27 +181,20 @@ fn regulation_run(
     }
 }
 
-fn scenarios(
-    suite: Suite,
+/// Spring -30 % and damper -50 % on each of `corners`, `seeds` runs each (their seeds
+/// counting up from `seed`).
+pub(crate) fn suspension_scenarios(
+    corners: &[Wheel],
     seeds: u64,
-    first_seed: u64,
+    seed: &mut u64,
     vehicle: &VehicleDescription,
 ) -> Result<Vec<Scenario>, String> {
-    let (percents, seeds): (&[f64], u64) = match suite {
-        Suite::Quick => (&[20.0], 1),
-        Suite::Full | Suite::Soak | Suite::Year => (&FULL_LEVELS, seeds.max(1)),
-    };
     let onset = WARM_SOAK_S + 60.0;
-    let run = |faults, seed| regulation_run(vehicle, faults, seed);
-    let (mut out, mut seed) = tyre_scenarios(percents, seeds, first_seed, vehicle);
-    let corners: &[Wheel] = match suite {
-        Suite::Quick => &[Wheel::FL],
-        Suite::Full | Suite::Soak | Suite::Year => &Wheel::ALL,
-    };
+    let mut out = Vec::new();
     for &w in corners {
         for (kind, pct) in [("spring", 30.0), ("damper", 50.0)] {
             for _ in 0..seeds {
-                seed += 1;
+                *seed += 1;
                 let spec = format!("{kind}:{w}:-{pct}%@{onset}s/60s");
                 let fault = spec.parse().map_err(|e| format!("{spec}: {e}"))?;
                 out.push(Scenario {
@@ -213,11 +206,31 @@ fn scenarios(
                     onset_s: onset,
                     done_s: onset + 60.0,
                     limit_s: LIMIT_S,
-                    run: run(vec![fault], seed),
+                    run: regulation_run(vehicle, vec![fault], *seed),
                 });
             }
         }
     }
+    Ok(out)
+}
+
+fn scenarios(
+    suite: Suite,
+    seeds: u64,
+    first_seed: u64,
+    vehicle: &VehicleDescription,
+) -> Result<Vec<Scenario>, String> {
+    let (percents, seeds): (&[f64], u64) = match suite {
+        Suite::Quick => (&[20.0], 1),
+        Suite::Full | Suite::Soak | Suite::Year => (&FULL_LEVELS, seeds.max(1)),
+    };
+    let run = |faults, seed| regulation_run(vehicle, faults, seed);
+    let (mut out, mut seed) = tyre_scenarios(percents, seeds, first_seed, vehicle);
+    let corners: &[Wheel] = match suite {
+        Suite::Quick => &[Wheel::FL],
+        Suite::Full | Suite::Soak | Suite::Year => &Wheel::ALL,
+    };
+    out.extend(suspension_scenarios(corners, seeds, &mut seed, vehicle)?);
     // Added mass (no fault): the supervisor must not call it a diffusion.
     for (i, place) in ["center", "trunk"].into_iter().enumerate() {
         for _ in 0..seeds {

@@ -1,5 +1,6 @@
 //! `itpms evaluate --fleet --suite full`: every tyre pattern at -15, -20 and -25 % on each
-//! selected variant of the fleet, the fused diagnosis's figures per half (the tuning half's
+//! selected variant of the fleet (and spring -30 % and damper -50 % on every corner of those
+//! with body accelerometers), the fused diagnosis's figures per half (the tuning half's
 //! even variants, on which parameters are chosen, and the test half's odd ones): per
 //! scenario class, the worst tyre pattern of each level within 10, 20 and 30 min, and the
 //! estimated loss.
@@ -9,10 +10,12 @@ use itpms_sim::fleet::{Half, Variant};
 use serde::Serialize;
 
 use crate::evaluate_cmd::{
-    EvaluateArgs, FULL_LEVELS, Figures, RunResult, class_figures, print_figures, tyre_scenarios,
+    EvaluateArgs, FULL_LEVELS, Figures, RunResult, class_figures, print_figures,
+    suspension_scenarios, tyre_scenarios,
 };
 use crate::magnitude::MagnitudeFigures;
 use crate::patterns::PatternFigures;
+use itpms_core::Wheel;
 
 /// The figures of one half.
 #[derive(Debug, Serialize)]
@@ -53,7 +56,16 @@ pub fn run(args: &EvaluateArgs, variants: &[Variant], configs: &[Config]) -> Res
             .get(i)
             .map(|v| {
                 let first = args.first_seed + 2_000_000 + 1000 * v.number as u64;
-                tyre_scenarios(&FULL_LEVELS, args.seeds, first, &v.vehicle).0
+                let (mut runs, mut seed) =
+                    tyre_scenarios(&FULL_LEVELS, args.seeds, first, &v.vehicle);
+                // Spring and damper faults on the cars with body accelerometers.
+                if v.vehicle.sensors.chassis_sensors {
+                    runs.extend(
+                        suspension_scenarios(&Wheel::ALL, args.seeds, &mut seed, &v.vehicle)
+                            .unwrap_or_default(),
+                    );
+                }
+                runs
             })
             .unwrap_or_default()
     })?;

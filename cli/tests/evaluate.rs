@@ -29,7 +29,8 @@ fn the_quick_suite_reports_fused_and_per_detector_figures() {
             "fused",
             "radius-deviation",
             "load-sensitivity",
-            "wheel-spectrum"
+            "wheel-spectrum",
+            "force-balance"
         ]
     );
     for g in groups {
@@ -80,6 +81,12 @@ fn the_quick_suite_reports_fused_and_per_detector_figures() {
     let calibration = doc["calibration"].as_array().unwrap();
     assert_eq!(calibration.len(), names.len() - 1);
     for c in calibration {
+        if c["name"] == "force-balance" {
+            // Springs and dampers only: no deflation evidence to calibrate.
+            assert_eq!(c["h0_increments_per_wheel_hour"].as_f64(), Some(0.0), "{c}");
+            assert!(c["adjustment"].is_null(), "{c}");
+            continue;
+        }
         assert!(
             c["h0_increments_per_wheel_hour"].as_f64().unwrap() > 0.0,
             "{c}"

@@ -23,7 +23,10 @@
 //! three of the rear-drive saloons, sports cars and all-wheel-drive SUVs. Sensor sets: inside
 //! the ESC ECU (tooth times and the 1 kHz wheel speed, GPS); CAN only with GPS; CAN only
 //! without GPS; inside the ESC without GPS. Chassis accelerometers on two twins in three of
-//! the mid saloons, rear-drive saloons, sports cars and SUVs. Suspension: a body mode of
+//! the mid saloons, rear-drive saloons, sports cars and SUVs; of those, the rear-drive
+//! saloons, the sports cars and the large SUVs (adaptive dampers, air suspension) also
+//! measure the ride height at each corner, the mid saloons and all-wheel-drive SUVs do not
+//! (body accelerometers only). Suspension: a body mode of
 //! 1.0-1.4 Hz at curb weight and damping ratio 0.22-0.35; the tyres' torsional mode
 //! 38-52 Hz, 40-60 % of it carried by the air.
 
@@ -121,6 +124,9 @@ struct Segment {
     run_flat: bool,
     /// Whether the segment's twins have chassis accelerometers (but for the second round).
     chassis: bool,
+    /// Whether those with chassis accelerometers also measure the ride height at each corner
+    /// (adaptive dampers, air suspension).
+    ride_height: bool,
 }
 
 const SEGMENTS: [Segment; 8] = [
@@ -138,6 +144,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.58, 0.66),
         run_flat: false,
         chassis: false,
+        ride_height: false,
     },
     Segment {
         name: "compact",
@@ -153,6 +160,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.62, 0.70),
         run_flat: false,
         chassis: false,
+        ride_height: false,
     },
     Segment {
         name: "mid saloon",
@@ -168,6 +176,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.60, 0.68),
         run_flat: false,
         chassis: true,
+        ride_height: false,
     },
     Segment {
         name: "rear-drive saloon",
@@ -183,6 +192,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.58, 0.66),
         run_flat: true,
         chassis: true,
+        ride_height: true,
     },
     Segment {
         name: "sports",
@@ -198,6 +208,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.55, 0.62),
         run_flat: true,
         chassis: true,
+        ride_height: true,
     },
     Segment {
         name: "all-wheel-drive SUV",
@@ -213,6 +224,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.80, 0.92),
         run_flat: true,
         chassis: true,
+        ride_height: false,
     },
     Segment {
         name: "large SUV",
@@ -228,6 +240,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (0.92, 1.05),
         run_flat: false,
         chassis: true,
+        ride_height: true,
     },
     Segment {
         name: "van",
@@ -243,6 +256,7 @@ const SEGMENTS: [Segment; 8] = [
         drag_area_m2: (1.00, 1.20),
         run_flat: false,
         chassis: false,
+        ride_height: false,
     },
 ];
 
@@ -393,7 +407,7 @@ fn draw(seed: u64, n: usize) -> Option<Variant> {
             pressure_share: air_share,
             ..TorsionDescription::default()
         },
-        sensors: sensor_fit(sensors, chassis),
+        sensors: sensor_fit(sensors, chassis, segment.ride_height),
         ..defaults
     };
     Some(Variant {
@@ -405,13 +419,14 @@ fn draw(seed: u64, n: usize) -> Option<Variant> {
     })
 }
 
-fn sensor_fit(set: SensorSet, chassis: bool) -> SensorFit {
+fn sensor_fit(set: SensorSet, chassis: bool, ride_height: bool) -> SensorFit {
     let esc = matches!(set, SensorSet::Esc | SensorSet::EscNoGps);
     SensorFit {
         high_rate_wheel_speed_hz: if esc { 1000.0 } else { 0.0 },
         tooth_times: esc,
         gps: matches!(set, SensorSet::Esc | SensorSet::CanGps),
         chassis_sensors: chassis,
+        ride_height: chassis && ride_height,
         ..SensorFit::default()
     }
 }
@@ -520,6 +535,21 @@ mod tests {
                     .iter()
                     .any(|v| v.vehicle.rear.placard_pressure_kpa >= 350.0)
             );
+            // Suspension sensors: ride height and body accelerometers, body accelerometers
+            // only, neither.
+            let fit = |v: &&Variant| {
+                let s = v.vehicle.sensors;
+                (s.chassis_sensors, s.ride_height && s.chassis_sensors)
+            };
+            for kind in [(true, true), (true, false), (false, false)] {
+                let with: Vec<usize> = in_half
+                    .iter()
+                    .filter(|v| fit(v) == kind)
+                    .map(|v| v.number)
+                    .collect();
+                println!("{half:?}, body accelerometers and ride height {kind:?}: {with:?}");
+                assert!(!with.is_empty(), "{half:?} {kind:?}");
+            }
         }
     }
 

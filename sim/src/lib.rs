@@ -40,6 +40,7 @@ mod tyre_wheel;
 pub mod vehicle;
 
 pub mod spectrum;
+pub mod suspension;
 
 pub use corner::DiscreteCorner;
 pub use cycle::{Cycle, Driver, Route, Segment};

@@ -11,9 +11,14 @@ mod common_loss;
 mod cusum;
 mod learned;
 mod shift_test;
+mod suspension;
 
 pub use common_loss::CommonLossBand;
 
 pub use cusum::{Cusum, gaussian_shift_llr};
 pub use learned::LearnedTests;
 pub use shift_test::{Direction, SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
+pub use suspension::{
+    MonitorSettings, SUSPENSION_MONITOR_PARTS, SUSPENSION_TESTED, SuspensionMonitor,
+    SuspensionMonitors,
+};

@@ -9,11 +9,13 @@
 //! - [`solve_care`]: the continuous algebraic Riccati equation for badly conditioned pairs,
 //!   and [`steady_kalman`], the steady-state Kalman filter it gives.
 
+mod block_fit;
 mod parameter_kalman;
 mod riccati;
 mod rls;
 mod svf;
 
+pub use block_fit::{BlockFit, Estimate};
 pub use parameter_kalman::{ParameterKalman, normalised_euclidean_norm_percent};
 pub use riccati::{CareSolution, SteadyKalman, care_residual, solve_care, steady_kalman};
 pub use rls::{ParameterEstimator, Rls};

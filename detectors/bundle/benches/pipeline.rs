@@ -1,6 +1,7 @@
-//! What itpms costs per tick: one supervisor tick with the default detector set, and each
-//! built-in detector's `update` alone, over a recorded 5 min drive of the mixed cycle with
-//! every sensor of the default car (the CAN tick is about 12 ms: a tick taking 1.2 us runs
+//! What itpms costs per tick: one supervisor tick with the default detector set (on the
+//! default car, and on the same car without ride height, where the force balance stands
+//! aside), and each built-in detector's `update` alone, over a recorded 5 min drive of the
+//! mixed cycle with every sensor of the default car (the CAN tick is about 12 ms: a tick taking 1.2 us runs
 //! at 10 000x real time). The samples are built from the recording before the clock starts
 //! (what an ECU's bus layer does); building them is measured on its own, as `replay`.
 #![allow(clippy::expect_used, missing_docs)]
@@ -12,12 +13,14 @@ use itpms_core::{Detector, VehicleContext};
 use itpms_detectors::{Config, Registry};
 use itpms_sim::{Cycle, Recording, SimConfig};
 
-fn recording() -> Recording {
-    Recording::of(SimConfig::new(Cycle::Mixed, 300.0, 42)).expect("the default car")
+fn recording(ride_height: bool) -> Recording {
+    let mut cfg = SimConfig::new(Cycle::Mixed, 300.0, 42);
+    cfg.vehicle.sensors.ride_height = ride_height;
+    Recording::of(cfg).expect("the default car")
 }
 
 fn pipeline(c: &mut Criterion) {
-    let rec = recording();
+    let rec = recording(true);
     let registry = Registry::builtin();
     let config = Config::default_set().expect("the default set");
     let ticks = rec.len() as u64;
@@ -37,30 +40,41 @@ fn pipeline(c: &mut Criterion) {
     let mut group = c.benchmark_group("supervisor");
     group.sample_size(10);
     group.throughput(Throughput::Elements(ticks));
-    group.bench_function("default_set_per_drive_tick", |b| {
-        b.iter_custom(|iters| {
-            let mut total = Duration::ZERO;
-            for k in 0..iters {
-                let mut s = config.build(&registry).expect("builds");
-                let start = Instant::now();
-                for sample in &samples {
-                    s.update(sample);
+    let plain = recording(false);
+    let plain_samples: Vec<_> = plain.samples(0.0).collect();
+    for (name, samples, label) in [
+        ("default_set_per_drive_tick", &samples, "default set"),
+        (
+            "default_set_without_ride_height_per_drive_tick",
+            &plain_samples,
+            "default set, no ride height",
+        ),
+    ] {
+        group.bench_function(name, |b| {
+            b.iter_custom(|iters| {
+                let mut total = Duration::ZERO;
+                for k in 0..iters {
+                    let mut s = config.build(&registry).expect("builds");
+                    let start = Instant::now();
+                    for sample in samples.iter() {
+                        s.update(sample);
+                    }
+                    total += start.elapsed();
+                    if k == 0 {
+                        let per_tick = start.elapsed().as_secs_f64() / ticks as f64;
+                        eprintln!(
+                            "{label}: {:.2} us per tick, {:.0}x real time ({} ticks, {:.0} s)",
+                            per_tick * 1e6,
+                            rec.duration_s() / start.elapsed().as_secs_f64(),
+                            ticks,
+                            rec.duration_s()
+                        );
+                    }
                 }
-                total += start.elapsed();
-                if k == 0 {
-                    let per_tick = start.elapsed().as_secs_f64() / ticks as f64;
-                    eprintln!(
-                        "default set: {:.2} us per tick, {:.0}x real time ({} ticks, {:.0} s)",
-                        per_tick * 1e6,
-                        rec.duration_s() / start.elapsed().as_secs_f64(),
-                        ticks,
-                        rec.duration_s()
-                    );
-                }
-            }
-            total
-        })
-    });
+                total
+            })
+        });
+    }
     group.finish();
 
     let mut group = c.benchmark_group("detector");

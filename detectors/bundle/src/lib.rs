@@ -11,11 +11,12 @@
 //!   left out); what a detector expects of a fault on this car is derived from the vehicle.
 //!   Unknown or repeated tags, unknown keys and bad values are errors naming the detector and
 //!   the field.
-//! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum).
-//!   The model-based detectors (`ct-rls`, `dt-rls`, `cls`) are registered for cars with a
-//!   road-input signal; `chassis-spectrum`, `uio` and `kalman-input` for cars with per-corner chassis
-//!   accelerometers; `force-balance` (spring and damper faults) for cars with ride-height
-//!   sensors and body accelerometers.
+//! - [`DEFAULT_CONFIG`]: the default set (radius deviation, load sensitivity, wheel spectrum;
+//!   and the force balance's spring and damper faults, which its zone confines to cars with
+//!   ride-height sensors and body accelerometers). The model-based detectors (`ct-rls`,
+//!   `dt-rls`, `cls`) are registered for cars with a road-input signal; `chassis-spectrum`,
+//!   `uio` and `kalman-input` for cars with per-corner chassis accelerometers; `body-mode` (the same faults, less surely) for cars with
+//!   body accelerometers and no ride height.
 //!
 //! With the `typetag` feature, `DetectorConfig` also (de)serialises detector parameters as
 //! `Box<dyn DetectorConfig>` by the same tags; its registration runs before `main` and can be
@@ -49,6 +50,7 @@
 //! # Ok::<(), itpms_detectors::ConfigError>(())
 //! ```
 
+use itpms_body_mode::BodyModeParams;
 use itpms_chassis_spectrum::ChassisSpectrumParams;
 use itpms_cls::ClsParams;
 use itpms_core::{Detector, VehicleDescription};
@@ -242,6 +244,16 @@ impl DetectorParams for ForceBalanceParams {
     }
 }
 
+impl DetectorParams for BodyModeParams {
+    const TAG: &'static str = "body-mode";
+    fn build_detector(
+        self,
+        vehicle: &VehicleDescription,
+    ) -> Result<Box<dyn Detector>, itpms_core::Error> {
+        Ok(Box::new(self.build_for(vehicle)?))
+    }
+}
+
 impl DetectorParams for ChassisSpectrumParams {
     const TAG: &'static str = "chassis-spectrum";
     fn build_detector(
@@ -305,6 +317,7 @@ impl Registry {
         let _ = r.register::<UioParams>();
         let _ = r.register::<KalmanInputParams>();
         let _ = r.register::<ForceBalanceParams>();
+        let _ = r.register::<BodyModeParams>();
         r
     }
 
@@ -485,6 +498,8 @@ typetag_impl!(ClsParams, "cls");
 typetag_impl!(ChassisSpectrumParams, "chassis-spectrum");
 #[cfg(feature = "typetag")]
 typetag_impl!(ForceBalanceParams, "force-balance");
+#[cfg(feature = "typetag")]
+typetag_impl!(BodyModeParams, "body-mode");
 #[cfg(feature = "typetag")]
 typetag_impl!(UioParams, "uio");
 #[cfg(feature = "typetag")]

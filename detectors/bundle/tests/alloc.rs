@@ -1,6 +1,7 @@
-//! After construction, the supervisor with every default detector (and with the
-//! force-balance detector of a car with ride height) allocates nothing per tick: 100 000
-//! ticks of a recorded drive under a counting global allocator.
+//! After construction, the supervisor with every default detector (the force-balance one
+//! among them, on a car with ride height), and with the body-mode detector added, allocates
+//! nothing per tick: 100 000 ticks of a recorded drive under a counting global
+//! allocator.
 #![allow(clippy::unwrap_used, missing_docs)]
 
 use std::alloc::System;
@@ -16,10 +17,10 @@ static GLOBAL: &StatsAlloc<System> = &INSTRUMENTED_SYSTEM;
 #[test]
 fn the_default_pipeline_allocates_nothing_per_tick() {
     allocates_nothing(Config::default_set().unwrap());
-    // With the force-balance detector of a car with ride height.
+    // With the body-mode detector added.
     let mut config = Config::default_set().unwrap();
     config.detector.extend(
-        Config::from_toml("[[detector]]\ntype = \"force-balance\"\n")
+        Config::from_toml("[[detector]]\ntype = \"body-mode\"\n")
             .unwrap()
             .detector,
     );

@@ -18,7 +18,12 @@ fn the_default_set_builds() {
         .unwrap();
     assert_eq!(
         s.detector_names(),
-        ["radius-deviation", "load-sensitivity", "wheel-spectrum"]
+        [
+            "radius-deviation",
+            "load-sensitivity",
+            "wheel-spectrum",
+            "force-balance"
+        ]
     );
     assert_eq!(s.fusion().name(), "weighted-sum");
 }
@@ -171,6 +176,9 @@ fn model_based_detectors_configure_from_a_file() {
         [[detector]]
         type = "force-balance"
         filter_hz = 6.0
+        [[detector]]
+        type = "body-mode"
+        block_s = 30.0
         "#,
     )
     .unwrap()
@@ -185,7 +193,8 @@ fn model_based_detectors_configure_from_a_file() {
             "chassis-spectrum",
             "uio",
             "kalman-input",
-            "force-balance"
+            "force-balance",
+            "body-mode"
         ]
     );
     let e = build_err("[[detector]]\ntype = \"force-balance\"\nspring_shift = 0.01\n");
@@ -193,6 +202,8 @@ fn model_based_detectors_configure_from_a_file() {
         e.contains("force-balance") && e.contains("spring_shift"),
         "{e}"
     );
+    let e = build_err("[[detector]]\ntype = \"body-mode\"\nband_high_hz = 30.0\n");
+    assert!(e.contains("body-mode") && e.contains("band_high_hz"), "{e}");
     let e = build_err("[[detector]]\ntype = \"chassis-spectrum\"\nshift = 0.01\n");
     assert!(e.contains("chassis-spectrum") && e.contains("shift"), "{e}");
     let e = build_err("[[detector]]\ntype = \"ct-rls\"\nlambda = -1.0\n");

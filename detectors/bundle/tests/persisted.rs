@@ -306,7 +306,7 @@ fn an_older_format_is_migrated_and_an_unknown_one_refused_by_name() {
 }
 
 /// The default set's state restores into a configuration that adds a detector (a software
-/// update that adds the force-balance detector to a car with ride height): every detector
+/// update that adds the body-mode detector to a car with body accelerometers): every detector
 /// of the snapshot keeps what it learned, the new one starts afresh, and its next snapshot
 /// restores in full.
 #[test]
@@ -314,7 +314,7 @@ fn a_configuration_with_a_detector_added_keeps_the_others_state() {
     let (old, bytes) = driven();
     let mut config = Config::default_set().unwrap();
     config.detector.extend(
-        Config::from_toml("[[detector]]\ntype = \"force-balance\"\n")
+        Config::from_toml("[[detector]]\ntype = \"body-mode\"\n")
             .unwrap()
             .detector,
     );

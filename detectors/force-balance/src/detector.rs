@@ -3,18 +3,16 @@
 
 use alloc::vec::Vec;
 
-use itpms_core::estimation::StateVariableFilter;
+use itpms_core::decision::{MonitorSettings, SuspensionMonitor, SuspensionMonitors};
+use itpms_core::estimation::{BlockFit, StateVariableFilter};
 use itpms_core::frames::{after_block, between_blocks};
 use itpms_core::inputs::{BlockTimer, TickClock};
 use itpms_core::{
-    BodyAccelerometers, ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Magnitude,
-    OperatingZone, PerWheel, SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable,
-    VehicleContext, VehicleDescription, VehicleSample, Wheel,
+    BodyAccelerometers, ContextQuantity, Detector, Error, Evidence, OperatingZone, PerWheel,
+    SignalId, SignalSet, StateReader, StateWriter, Trapezoid, Unavailable, VehicleContext,
+    VehicleDescription, VehicleSample, Wheel,
 };
 use serde::{Deserialize, Serialize};
-
-use crate::estimator::BlockFit;
-use crate::monitor::{MONITOR_PARTS, SuspensionMonitor, TESTED};
 
 /// Regressors of one corner: its deflection and deflection rate; the lateral and
 /// longitudinal accelerations and their rates (the load transfer that rolls and pitches the
@@ -41,6 +39,10 @@ pub struct ForceBalanceParams {
     /// filters every signal alike), Hz: above the body mode, below where the ride-height
     /// sensor's noise takes over.
     pub filter_hz: f64,
+    /// Rate the fits run at, Hz: the high-rate signals are averaged over groups of samples
+    /// (every signal alike, so the force balance holds between the means) before the
+    /// filters; well above `filter_hz`.
+    pub fit_rate_hz: f64,
     /// A block whose `ks/ms` or `Bs/ms` has a larger relative standard error is left out
     /// (too little excitation: a smooth road, a short stretch above the speed).
     pub max_relative_sd: f64,
@@ -81,6 +83,7 @@ impl Default for ForceBalanceParams {
             min_speed_mps: 20.0 / 3.6,
             block_s: 10.0,
             filter_hz: 5.0,
+            fit_rate_hz: 100.0,
             max_relative_sd: 0.1,
             settle_blocks: 3,
             learn_blocks: 30,
@@ -104,6 +107,12 @@ impl ForceBalanceParams {
         Error::check_range("min_speed_mps", self.min_speed_mps, 0.0, 100.0)?;
         Error::check_range("block_s", self.block_s, 1.0, 3600.0)?;
         Error::check_range("filter_hz", self.filter_hz, 0.5, 50.0)?;
+        Error::check_range(
+            "fit_rate_hz",
+            self.fit_rate_hz,
+            8.0 * self.filter_hz,
+            10_000.0,
+        )?;
         Error::check_range("max_relative_sd", self.max_relative_sd, 1e-3, 10.0)?;
         Error::check_range("settle_blocks", f64::from(self.settle_blocks), 0.0, 1e6)?;
         Error::check_range("learn_blocks", f64::from(self.learn_blocks), 3.0, 1e6)?;
@@ -121,6 +130,22 @@ impl ForceBalanceParams {
         Error::check_range("max_block_share", self.max_block_share, 0.01, 10.0)?;
         Error::check_range("transfer_lag_s", self.transfer_lag_s, 0.0, 2.0)?;
         Ok(())
+    }
+
+    /// The settings of the corners' [`SuspensionMonitor`]s.
+    pub fn monitor(&self) -> MonitorSettings {
+        MonitorSettings {
+            settle_blocks: self.settle_blocks,
+            learn_blocks: self.learn_blocks,
+            tolerance: self.tolerance,
+            spring_shift: self.spring_shift,
+            damper_shift: self.damper_shift,
+            load_shift: self.load_shift,
+            sd_floor: self.sd_floor,
+            clip_shifts: self.clip_shifts,
+            cusum_threshold: self.cusum_threshold,
+            max_block_share: self.max_block_share,
+        }
     }
 
     /// The detector for `vehicle`: where its body accelerometers sit.
@@ -148,6 +173,19 @@ struct Filters {
     lagged: [f64; 2],
     /// Time left before the filters have settled, s.
     settling_s: f64,
+    /// Sums of the current group of high-rate samples: each corner's deflection and
+    /// acceleration, the rear centre's acceleration.
+    sums: Sums,
+    /// Samples in the current group.
+    grouped: usize,
+}
+
+/// Sums over a group of high-rate samples.
+#[derive(Clone, Copy, Debug, Default)]
+struct Sums {
+    deflection: [f64; 4],
+    accel: [f64; 4],
+    rear_centre: f64,
 }
 
 impl Filters {
@@ -161,6 +199,8 @@ impl Filters {
             long: f,
             lagged: [f64::NAN; 2],
             settling_s: SETTLE_S,
+            sums: Sums::default(),
+            grouped: 0,
         })
     }
 
@@ -176,6 +216,8 @@ impl Filters {
         }
         self.lagged = [f64::NAN; 2];
         self.settling_s = SETTLE_S;
+        self.sums = Sums::default();
+        self.grouped = 0;
     }
 }
 
@@ -201,7 +243,7 @@ pub struct ForceBalance {
     filters: Filters,
     corners: PerWheel<BlockFit<CORNER_TERMS>>,
     pair: BlockFit<PAIR_TERMS>,
-    monitors: PerWheel<SuspensionMonitor>,
+    monitors: SuspensionMonitors,
     last: PerWheel<Option<[f64; 2]>>,
     /// The high-rate signals' sample period, s.
     period_s: f64,
@@ -239,7 +281,7 @@ impl ForceBalance {
             filters: Filters::new(params.filter_hz)?,
             corners: PerWheel::splat(BlockFit::new()),
             pair: BlockFit::new(),
-            monitors: PerWheel::splat(SuspensionMonitor::new(&params)?),
+            monitors: SuspensionMonitors::new(&params.monitor())?,
             last: PerWheel::splat(None),
             period_s: f64::NAN,
             rolling_radius_m,
@@ -253,12 +295,12 @@ impl ForceBalance {
 
     /// The corner monitors.
     pub fn monitors(&self) -> &PerWheel<SuspensionMonitor> {
-        &self.monitors
+        &self.monitors.corners
     }
 
     /// Whether every corner has learned its reference.
     pub fn learned(&self) -> bool {
-        self.monitors.iter().all(|(_, m)| m.learned())
+        self.monitors.corners.iter().all(|(_, m)| m.learned())
     }
 
     /// Each corner's last block estimate of `[ks/ms (1/s^2), Bs/ms (1/s)]`, if it had one.
@@ -333,17 +375,44 @@ impl ForceBalance {
         })
     }
 
-    /// Filters the tick's samples and, if `fit`, adds them to the block's fits.
+    /// High-rate samples averaged per fitted sample.
+    fn group(&self) -> usize {
+        libm::round(1.0 / (self.period_s * self.params.fit_rate_hz)).max(1.0) as usize
+    }
+
+    /// Averages the tick's samples in groups, filters the means and, if `fit`, adds them to
+    /// the block's fits.
     fn feed(&mut self, data: &TickData<'_>, lat: f64, long: f64, fit: bool) {
-        let dt = data.period_s;
+        let group = self.group();
+        let dt = data.period_s * group as f64;
         let pair = self.layout == BodyAccelerometers::FrontCornersRearCentre;
-        let f = &mut self.filters;
         let gain = if self.params.transfer_lag_s > 0.0 {
             1.0 - libm::exp(-dt / self.params.transfer_lag_s)
         } else {
             1.0
         };
+        let value = |v: &[f64], k: usize| v.get(k).copied().unwrap_or(f64::NAN);
         for k in 0..data.deflection.fl.len() {
+            let f = &mut self.filters;
+            for (i, w) in Wheel::ALL.into_iter().enumerate() {
+                if let (Some(d), Some(a)) = (f.sums.deflection.get_mut(i), f.sums.accel.get_mut(i))
+                {
+                    *d += value(data.deflection[w], k);
+                    if own_accelerometer(self.layout, w) {
+                        *a += value(data.accel[w], k);
+                    }
+                }
+            }
+            if pair {
+                f.sums.rear_centre += value(data.rear_centre, k);
+            }
+            f.grouped += 1;
+            if f.grouped < group {
+                continue;
+            }
+            let n = f.grouped as f64;
+            let sums = core::mem::take(&mut f.sums);
+            f.grouped = 0;
             for (l, x) in f.lagged.iter_mut().zip([lat, long]) {
                 *l = if l.is_finite() {
                     *l + gain * (x - *l)
@@ -362,17 +431,17 @@ impl ForceBalance {
             ];
             let [y0, y1, x0, x1] = transfer;
             let mut d = PerWheel::splat([0.0; 2]);
-            for w in Wheel::ALL {
+            for (i, w) in Wheel::ALL.into_iter().enumerate() {
+                let mean = |v: &[f64; 4]| v.get(i).map_or(f64::NAN, |x| x / n);
                 let fd = &mut f.deflection[w];
-                fd.step_linear(data.deflection[w].get(k).copied().unwrap_or(f64::NAN), dt);
+                fd.step_linear(mean(&sums.deflection), dt);
                 d[w] = [MM * fd.derivative(0), MM * fd.derivative(1)];
                 if own_accelerometer(self.layout, w) {
-                    f.accel[w].step_linear(data.accel[w].get(k).copied().unwrap_or(f64::NAN), dt);
+                    f.accel[w].step_linear(mean(&sums.accel), dt);
                 }
             }
             if pair {
-                f.rear_centre
-                    .step_linear(data.rear_centre.get(k).copied().unwrap_or(f64::NAN), dt);
+                f.rear_centre.step_linear(sums.rear_centre / n, dt);
             }
             if f.settling_s > 0.0 {
                 f.settling_s -= dt;
@@ -401,7 +470,7 @@ impl ForceBalance {
     fn close(&mut self) -> PerWheel<Option<[f64; 2]>> {
         let p = self.params;
         // Samples over the filter's memory count as one.
-        let inflation = 1.0 / (self.period_s * 2.0 * p.filter_hz);
+        let inflation = 1.0 / (self.period_s * self.group() as f64 * 2.0 * p.filter_hz);
         let judge = |k: f64, sk: f64, b: f64, sb: f64| {
             (k > 0.0 && b > 0.0 && sk < p.max_relative_sd * k && sb < p.max_relative_sd * b)
                 .then_some([k, b])
@@ -470,7 +539,9 @@ impl Detector for ForceBalance {
             return Evidence::unavailable(Unavailable::MissingSignal(SignalId::AccelLat));
         };
         // NaN (no previous tick) restarts too.
-        if libm::fabs(data.start_s - self.next_start_s) > 1.5 * data.period_s {
+        if libm::fabs(data.start_s - self.next_start_s) > 1.5 * data.period_s
+            || libm::fabs(data.period_s / self.period_s - 1.0) > 1e-9
+        {
             self.filters.restart();
         }
         self.next_start_s = data.start_s + data.deflection.fl.len() as f64 * data.period_s;
@@ -489,49 +560,15 @@ impl Detector for ForceBalance {
         let estimates = self.close();
         self.last = estimates;
         let p = self.params;
-        let mut e = Evidence::available(1.0);
-        let mut tested = false;
-        for w in Wheel::ALL {
-            let Some([k, b]) = estimates[w] else { continue };
-            let m = &mut self.monitors[w];
-            let Some(llr) = m.add(&p, libm::log(k), libm::log(b), sample.time_s) else {
-                continue;
-            };
-            tested = true;
-            for (h, l) in TESTED.iter().zip(llr) {
-                if *h == itpms_core::Hypothesis::LoadIncrease && !p.load_evidence {
-                    continue;
-                }
-                e.add(w, *h, l * DECISION_LEVEL / p.cusum_threshold);
-            }
-            let [contrast, load] = m.changes();
-            let [sd_contrast, sd_load] = m.learned_sd(&p);
-            let magnitude = |relative_change, sd| Magnitude {
-                relative_change,
-                sd,
-            };
-            e.set_magnitude(
-                w,
-                itpms_core::Hypothesis::Spring,
-                magnitude(contrast, sd_contrast),
-            );
-            e.set_magnitude(
-                w,
-                itpms_core::Hypothesis::Damper,
-                magnitude(1.0 / (1.0 + contrast) - 1.0, sd_contrast),
-            );
-            e.set_magnitude(
-                w,
-                itpms_core::Hypothesis::LoadIncrease,
-                magnitude(load, sd_load),
-            );
-        }
+        let (e, tested) =
+            self.monitors
+                .test_block(&p.monitor(), &estimates, sample.time_s, p.load_evidence);
         after_block(e, !self.learned() && learning, tested)
     }
 
     fn reset(&mut self) {
-        if let Ok(m) = SuspensionMonitor::new(&self.params) {
-            self.monitors = PerWheel::splat(m);
+        if let Ok(m) = SuspensionMonitors::new(&self.params.monitor()) {
+            self.monitors = m;
         }
         self.clock.reset();
         self.last = PerWheel::splat(None);
@@ -540,20 +577,14 @@ impl Detector for ForceBalance {
 
     fn snapshot(&self, out: &mut Vec<u8>) {
         let mut w = StateWriter::new(out);
-        for wheel in Wheel::ALL {
-            w.f64s(&self.monitors[wheel].to_parts());
-        }
+        self.monitors.write(&mut w);
         w.f64(self.clock.last_s());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
         let mut r = StateReader::new("force-balance", state);
         let mut next = self.clone();
-        for wheel in Wheel::ALL {
-            let mut parts = [0.0; MONITOR_PARTS];
-            r.f64s(&mut parts)?;
-            next.monitors[wheel].restore(&parts)?;
-        }
+        next.monitors.read(&mut r)?;
         let last = r.f64()?;
         r.finish()?;
         next.clock.resume_at(last);

@@ -17,7 +17,8 @@
 //! offset. On a car with three body accelerometers (front left, front right, rear centre) the
 //! rear centre feels the mean of the rear corners, and one fit takes both rear corners'
 //! deflections and rates as regressors. A block whose ratios are uncertain (a smooth road,
-//! too little excitation) is left out. A [`SuspensionMonitor`] per corner learns the two
+//! too little excitation) is left out. A
+//! [`SuspensionMonitor`](itpms_core::decision::SuspensionMonitor) per corner learns the two
 //! ratios after a reset and tests each block for a spring fault (`ks/Bs` falls), a damper
 //! fault (it rises) and added mass (both fall, by the smaller of the two falls).
 //!
@@ -36,9 +37,5 @@
 extern crate alloc;
 
 mod detector;
-mod estimator;
-mod monitor;
 
 pub use detector::{ForceBalance, ForceBalanceParams};
-pub use estimator::{BlockFit, Estimate};
-pub use monitor::{MONITOR_PARTS, SuspensionMonitor, TESTED};

@@ -6,7 +6,7 @@ use nalgebra::{SMatrix, SVector};
 /// The least-squares fit of `y = phi' theta + e` over the samples of one block.
 ///
 /// ```
-/// use itpms_force_balance::BlockFit;
+/// use itpms_core::estimation::BlockFit;
 /// let mut fit = BlockFit::<2>::new();
 /// for k in 0..200 {
 ///     let x = (k as f64 * 0.37).sin();
