@@ -249,6 +249,9 @@ pub struct ForceBalance {
     period_s: f64,
     /// The ECU's rolling radius, m (the speed from the wheels without a reference speed).
     rolling_radius_m: f64,
+    /// Whether the blocks and filters are empty since the last forget (a car without ride
+    /// height forgets nothing every tick).
+    forgotten: bool,
 }
 
 impl ForceBalance {
@@ -285,6 +288,7 @@ impl ForceBalance {
             last: PerWheel::splat(None),
             period_s: f64::NAN,
             rolling_radius_m,
+            forgotten: true,
         })
     }
 
@@ -309,6 +313,10 @@ impl ForceBalance {
     }
 
     fn forget_blocks(&mut self) {
+        if self.forgotten {
+            return;
+        }
+        self.forgotten = true;
         self.block.forget();
         self.next_start_s = f64::NAN;
         self.filters.restart();
@@ -538,6 +546,7 @@ impl Detector for ForceBalance {
             self.forget_blocks();
             return Evidence::unavailable(Unavailable::MissingSignal(SignalId::AccelLat));
         };
+        self.forgotten = false;
         // NaN (no previous tick) restarts too.
         if libm::fabs(data.start_s - self.next_start_s) > 1.5 * data.period_s
             || libm::fabs(data.period_s / self.period_s - 1.0) > 1e-9
