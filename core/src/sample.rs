@@ -27,6 +27,14 @@ impl Block<'_> {
             && self.sample_period_s > 0.0
             && !self.values.is_empty()
     }
+
+    /// Whether `other` has as many samples, the same period and starts at the same sample:
+    /// the two can be read sample by sample together.
+    pub fn aligned_with(&self, other: &Block<'_>) -> bool {
+        self.values.len() == other.values.len()
+            && libm::fabs(self.sample_period_s / other.sample_period_s - 1.0) < 1e-9
+            && libm::fabs(self.start_time_s - other.start_time_s) < 0.5 * self.sample_period_s
+    }
 }
 
 /// The edge times of a toothed wheel-speed sensor for one tick.

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 use crate::error::Error;
 use crate::evidence::{Evidence, Unavailable};
 use crate::inputs::{BlockTimer, TickClock};
-use crate::sample::{Block, VehicleSample};
+use crate::sample::VehicleSample;
 use crate::signal::{SignalId, SignalSet};
 use crate::wheel::{PerWheel, Wheel};
 
@@ -159,7 +159,7 @@ impl CornerFeed {
                 let Some(u) = sample.road_input_high_rate[w] else {
                     return Err(Unavailable::MissingSignal(SignalId::HighRateRoadInput));
                 };
-                if !(u.is_well_formed() && aligned(&u, &y)) {
+                if !(u.is_well_formed() && u.aligned_with(&y)) {
                     return Err(Unavailable::InvalidSignal(SignalId::HighRateRoadInput));
                 }
                 u.values
@@ -219,10 +219,4 @@ pub fn after_block(evidence: Evidence, learning: bool, tested: bool) -> Evidence
     } else {
         evidence
     }
-}
-
-fn aligned(u: &Block<'_>, y: &Block<'_>) -> bool {
-    u.values.len() == y.values.len()
-        && libm::fabs(u.sample_period_s / y.sample_period_s - 1.0) < 1e-9
-        && libm::fabs(u.start_time_s - y.start_time_s) < 0.5 * u.sample_period_s
 }

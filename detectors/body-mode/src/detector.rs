@@ -327,13 +327,7 @@ impl BodyMode {
         for w in Wheel::ALL.into_iter().filter(|&w| self.tests(w)) {
             match sample.chassis_accel_high_rate[w] {
                 None => return missing,
-                Some(b)
-                    if !(b.is_well_formed()
-                        && b.values.len() == first.values.len()
-                        && libm::fabs(b.sample_period_s / first.sample_period_s - 1.0) < 1e-9
-                        && libm::fabs(b.start_time_s - first.start_time_s)
-                            < 0.5 * first.sample_period_s) =>
-                {
+                Some(b) if !(b.is_well_formed() && first.aligned_with(&b)) => {
                     return Err(Unavailable::InvalidSignal(SignalId::HighRateChassisAccel));
                 }
                 Some(b) => values[w] = b.values,

@@ -334,12 +334,7 @@ impl ForceBalance {
         let Some(first) = sample.suspension_deflection_high_rate.fl else {
             return missing(SignalId::HighRateSuspensionDeflection);
         };
-        let lines_up = |b: &itpms_core::Block<'_>| {
-            b.is_well_formed()
-                && b.values.len() == first.values.len()
-                && libm::fabs(b.sample_period_s / first.sample_period_s - 1.0) < 1e-9
-                && libm::fabs(b.start_time_s - first.start_time_s) < 0.5 * first.sample_period_s
-        };
+        let lines_up = |b: &itpms_core::Block<'_>| b.is_well_formed() && first.aligned_with(b);
         for w in Wheel::ALL {
             match sample.suspension_deflection_high_rate[w] {
                 None => return missing(SignalId::HighRateSuspensionDeflection),
