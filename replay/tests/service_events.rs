@@ -76,12 +76,22 @@ fn scenario_on(
     ambient_c: f64,
     reset: bool,
 ) -> Outcome {
-    scenario_long(seed, learning, after, ambient_c, reset, 2)
+    scenario_long(
+        VehicleDescription::default(),
+        seed,
+        learning,
+        after,
+        ambient_c,
+        reset,
+        2,
+    )
 }
 
-/// [`scenario_on`] with `drives_after` drives after the event (every third one a night
-/// later, the others after a short parking).
+/// [`scenario_on`] on the car `described` (the detectors configured from its description,
+/// the simulated car at 15 degC) with `drives_after` drives after the event (every third one
+/// a night later, the others after a short parking).
 fn scenario_long(
+    described: VehicleDescription,
     seed: u64,
     learning: TyreCondition,
     after: TyreCondition,
@@ -89,8 +99,14 @@ fn scenario_long(
     reset: bool,
     drives_after: usize,
 ) -> Outcome {
-    let vehicle = vehicle();
-    let mut ecu = Ecu::new(Config::default_set().unwrap());
+    let config = Config::default_set()
+        .and_then(|c| c.with_vehicle(described.clone()))
+        .unwrap();
+    let vehicle = VehicleDescription {
+        ambient_temperature_c: 15.0,
+        ..described
+    };
+    let mut ecu = Ecu::new(config);
     let mut clock_s = 0.0;
     let mut warm = PerWheel::splat(0.0);
     let mut outcome = Outcome {
@@ -306,6 +322,28 @@ fn a_cold_morning_within_ten_percent_is_no_loss() {
     assert_quiet("a cold morning", &scenario(8, cold, 1.0, false));
 }
 
+/// A warm spell against the spring's reset, on the fleet's first car (a front-heavy small
+/// hatch with GPS): learned at 15 degC, then 8 drives at 28 degC, every tyre about 6.4 %
+/// fuller than at the reset. A pressure rise common to all four grows the loaded front
+/// axle's radii about twice as much as the rear's; with the fullest tyre in radius taken as
+/// unchanged, the radius deviation reads the rear tyres as losing air, and its drive-to-drive
+/// drift (the accelerometer's and the yaw rate's offsets) adds to it. Fails today (issue 21
+/// open); run with `--include-ignored`.
+#[test]
+#[ignore = "fails today: a warm spell reads as a deflated rear tyre on a front-heavy hatch (docs/validation.md, a year)"]
+fn a_warm_spell_is_no_loss() {
+    let car = itpms_sim::fleet::Fleet::standard()
+        .variant(0)
+        .unwrap()
+        .vehicle;
+    let base = base_tyres(&car);
+    let warm = at_ambient(&base, 28.0);
+    let rise = warm.cold_pressure_kpa.fl / base.cold_pressure_kpa.fl - 1.0;
+    assert!((0.05..0.08).contains(&rise), "{rise}");
+    let outcome = scenario_long(car, 13, base, warm, 28.0, false, 8);
+    assert_quiet("a warm spell", &outcome);
+}
+
 /// A winter against the autumn's reset: learned at 15 degC, then 15 drives (10 h) at
 /// -3 degC, every tyre 9 % below its reset pressure all that time. Each detector's evidence
 /// per wheel goes on over the ignition cycles, so a common loss just inside the 10 % that
@@ -316,7 +354,18 @@ fn a_winter_within_ten_percent_is_no_loss() {
     let cold = at_ambient(&base, -3.0);
     let loss = 1.0 - cold.cold_pressure_kpa.fl / base.cold_pressure_kpa.fl;
     assert!((0.085..0.10).contains(&loss), "{loss}");
-    assert_quiet("a winter", &scenario_long(12, base, cold, -3.0, false, 15));
+    assert_quiet(
+        "a winter",
+        &scenario_long(
+            VehicleDescription::default(),
+            12,
+            base,
+            cold,
+            -3.0,
+            false,
+            15,
+        ),
+    );
 }
 
 /// Fails today (issue 21 open): a year of wear (3 mm on the driven front, 1.7 mm on the
