@@ -176,8 +176,12 @@ fn radius_deviation_with_gps_sees_all_four_within_60_min() {
     assert!(rate >= 0.90);
 }
 
+/// Fails today without GPS: 2 false detections, the rear left after a passenger's load on the
+/// rear seat (+75 kg on top of +40 kg in the trunk, and +150 kg; about 57 kg more on each
+/// rear corner moves the rear radii beyond the tolerated band). Measured in
+/// docs/validation.md (wheel-speed detectors).
 #[test]
-#[ignore]
+#[ignore = "fails today without GPS: 2 false detections after rear-seat loads (docs/validation.md, wheel-speed detectors)"]
 fn radius_deviation_has_no_false_detection_in_50_fault_free_hours() {
     let cases = fault_free_hours();
     for use_gps in [false, true] {
