@@ -6,6 +6,7 @@ use crate::context::VehicleContext;
 use crate::error::Error;
 use crate::evidence::Evidence;
 use crate::sample::VehicleSample;
+use crate::wheel::WheelSet;
 use crate::zone::OperatingZone;
 
 /// One detection method, as the supervisor sees it.
@@ -178,6 +179,17 @@ pub trait Detector: Send {
     /// then, while a load change is possible, it decides a tyre only together with a second
     /// detector.
     fn load_excursion(&self) -> Option<f64> {
+        None
+    }
+
+    /// The wheels whose deflation evidence a load change could explain now, as this
+    /// detector measures it (a detector that sees when its evidence arose: added mass steps
+    /// the rolling radii at the stop where it goes in, a leak shrinks them over days), which
+    /// the supervisor's load rule uses: a wheel left out is not suspect of a load, and the
+    /// detector decides it alone. A wheel without a deflation may be in the set or not.
+    /// `None`, the default, when the detector cannot tell: then all its evidence that began
+    /// while a load change was possible is suspect.
+    fn load_explained(&self) -> Option<WheelSet> {
         None
     }
 

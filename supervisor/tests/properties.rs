@@ -23,6 +23,7 @@ struct Scripted {
     zone: OperatingZone,
     ticks: u64,
     load_excursion: Option<f64>,
+    load_explained: Option<itpms_core::WheelSet>,
 }
 
 impl Scripted {
@@ -38,7 +39,13 @@ impl Scripted {
             zone,
             ticks: 0,
             load_excursion: None,
+            load_explained: None,
         }
+    }
+
+    fn with_load_explained(mut self, wheels: itpms_core::WheelSet) -> Self {
+        self.load_explained = Some(wheels);
+        self
     }
 
     fn with_load_excursion(mut self, x: f64) -> Self {
@@ -59,6 +66,9 @@ impl Detector for Scripted {
     }
     fn load_excursion(&self) -> Option<f64> {
         self.load_excursion
+    }
+    fn load_explained(&self) -> Option<itpms_core::WheelSet> {
+        self.load_explained
     }
     fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
         self.ticks += 1;
@@ -638,6 +648,39 @@ fn after_a_door_event_a_tyre_needs_two_detectors() {
     }
 }
 
+/// Drives 10 s, stops 10 s with a door open, then drives `ticks` of 0.1 s with the rear right
+/// at `rr_speed`: when the first detector's own evidence on it reached `level`, and when the
+/// tell-tale lit.
+fn after_a_door_event(
+    s: &mut Supervisor,
+    rr_speed: f64,
+    ticks: usize,
+    level: f64,
+) -> (Option<f64>, Option<f64>) {
+    let (mut t, mut level_at, mut lit_at) = (0.0, None, None);
+    for (speeds, door, n) in [
+        ([60.0; 4], false, 100),
+        ([0.0; 4], true, 100),
+        ([60.0, 60.0, 60.0, rr_speed], false, ticks),
+    ] {
+        for _ in 0..n {
+            t += 0.1;
+            s.update(&VehicleSample {
+                door_open: Signal::Valid(door),
+                ..sample(t, speeds.map(Signal::Valid))
+            });
+            let own = s.detector_evidence(0).unwrap()[Wheel::RR][Hypothesis::Deflation];
+            if own >= level && level_at.is_none() {
+                level_at = Some(t);
+            }
+            if s.diagnosis().tell_tale && lit_at.is_none() {
+                lit_at = Some(t);
+            }
+        }
+    }
+    (level_at, lit_at)
+}
+
 /// After a door event, a detector that declares how far its evidence goes without a fault
 /// while a load change is possible decides a tyre alone, on the tick its own evidence
 /// reaches the margin (3) times that share of the level, and not before; one that declares
@@ -651,29 +694,8 @@ fn after_a_door_event_a_detector_with_a_declared_load_excursion_decides_alone_pa
         }
         let mut s =
             Supervisor::new(params(FusionConfig::default()), vec![Box::new(scripted)]).unwrap();
-        let mut t = 0.0;
-        let mut lit_at = None;
-        let mut level_at = None;
-        for (speeds, door, n) in [
-            ([60.0; 4], false, 100),
-            ([0.0; 4], true, 100),
-            ([60.0, 60.0, 60.0, 80.0], false, 600),
-        ] {
-            for _ in 0..n {
-                t += 0.1;
-                s.update(&VehicleSample {
-                    door_open: Signal::Valid(door),
-                    ..sample(t, speeds.map(Signal::Valid))
-                });
-                let own = s.detector_evidence(0).unwrap()[Wheel::RR][Hypothesis::Deflation];
-                if own >= 1.5 * itpms_core::DECISION_LEVEL && level_at.is_none() {
-                    level_at = Some(t);
-                }
-                if s.diagnosis().tell_tale && lit_at.is_none() {
-                    lit_at = Some(t);
-                }
-            }
-        }
+        let (level_at, lit_at) =
+            after_a_door_event(&mut s, 80.0, 600, 1.5 * itpms_core::DECISION_LEVEL);
         assert!(s.load_change_possible());
         match excursion {
             Some(x) if x < 1.0 => {
@@ -729,6 +751,42 @@ fn evidence_that_began_with_a_load_change_stays_suspect_until_it_has_gone() {
         d.finding.unwrap().wheels,
         itpms_core::WheelSet::single(Wheel::RR)
     );
+}
+
+/// A detector that measures when its evidence arose decides a wheel alone while a load change
+/// is possible once it reports that no load on board explains that wheel's deflation (a
+/// radius that shrank without stepping at the stop), at the whole decision level; a wheel
+/// it reports a load could explain stays suspect, as with a detector that cannot tell.
+#[test]
+fn a_deflation_a_detector_measures_no_load_explains_is_decided_alone() {
+    use itpms_core::WheelSet;
+    for (explained, lights) in [
+        (WheelSet::ALL, false),
+        (WheelSet::axle(itpms_core::Axle::Front), true),
+    ] {
+        let d: Vec<Box<dyn Detector>> = vec![Box::new(
+            Scripted::new("radius", 1.0, Hypothesis::Deflation, (5.0, 100.0))
+                .with_load_explained(explained),
+        )];
+        let mut s = Supervisor::new(params(FusionConfig::default()), d).unwrap();
+        let (level_at, lit_at) = after_a_door_event(&mut s, 62.0, 3000, itpms_core::DECISION_LEVEL);
+        assert!(s.load_change_possible(), "{explained:?}");
+        if lights {
+            assert!(level_at.is_some());
+            // Within a tick of its own evidence reaching the level (the fused belief
+            // decides on the same tick).
+            assert!(
+                lit_at.zip(level_at).is_some_and(|(l, e)| l - e < 0.15),
+                "{lit_at:?} vs {level_at:?}"
+            );
+            assert_eq!(
+                s.diagnosis().finding.map(|f| f.wheels),
+                Some(WheelSet::single(Wheel::RR))
+            );
+        } else {
+            assert_eq!(lit_at, None, "{explained:?}");
+        }
+    }
 }
 
 /// A wheel-speed sensor that stays invalid while the car drives lights the malfunction

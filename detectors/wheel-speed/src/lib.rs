@@ -33,6 +33,7 @@
 extern crate alloc;
 
 mod beta;
+mod load_steps;
 mod pressure;
 mod radius;
 

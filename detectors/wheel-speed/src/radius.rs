@@ -58,6 +58,7 @@ use itpms_core::inputs::{
 };
 use itpms_core::{Axle, RoadLoad, VehicleDescription, VehicleGeometry};
 
+use crate::load_steps::{LOAD_STEPS_PARTS, LoadSteps};
 use crate::pressure::PressureCurve;
 
 /// Terms of the side-contrast model: `[1, a_y, a_t a_y]`.
@@ -323,6 +324,7 @@ impl RadiusParams {
             cusum: PerWheel::splat(cusum),
             warm_up: car.warm_up,
             accel_offset: AccelOffset::new(car.accel_offset_sd_mps2),
+            load_steps: LoadSteps::default(),
         })
     }
 }
@@ -376,6 +378,8 @@ pub struct RadiusDeviation {
     warm_up: WarmTyres,
     /// The longitudinal accelerometer's offset this drive.
     accel_offset: AccelOffset,
+    /// The radius steps at load-change events: which decreases the loads on board explain.
+    load_steps: LoadSteps,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
@@ -431,6 +435,12 @@ impl RadiusDeviation {
     pub fn radius_change(&self) -> PerWheel<f64> {
         let offset = self.offset();
         self.smoothed.map(|m| m + offset)
+    }
+
+    /// The radius decrease of each wheel that the loads on board explain, as measured by its
+    /// steps at load-change events (fraction; see [`Detector::load_explained`]).
+    pub fn load_decrease(&self) -> PerWheel<f64> {
+        self.load_steps.load_decrease()
     }
 
     /// Estimated relative pressure change of each wheel (-0.2 = 20 % less).
@@ -499,9 +509,25 @@ impl Detector for RadiusDeviation {
         &self.zone
     }
 
-    fn update(&mut self, sample: &VehicleSample<'_>, _context: &VehicleContext) -> Evidence {
+    fn load_explained(&self) -> Option<WheelSet> {
+        // A decrease the loads do not explain counts once it would itself be evidence: past
+        // the midpoint of the band and the designed decrease, where the test turns positive.
+        let car = &self.car;
+        let evidence_at = PerWheel::from_fn(|w| 0.5 * (car.tolerance[w] + car.shift[w]));
+        self.load_steps
+            .explained(self.radius_change(), car.tolerance, evidence_at)
+    }
+
+    fn update(&mut self, sample: &VehicleSample<'_>, context: &VehicleContext) -> Evidence {
         let p = self.params;
         let car = self.car;
+        // A load-change event: the radii of the drive before are the stop's.
+        self.load_steps.flag(
+            sample.time_s,
+            context.load_changed,
+            self.radius_change(),
+            car.tolerance,
+        );
         // The tyres warm while driving and cool at standstills and over the gaps.
         self.warm_up.advance(sample);
         let step_s = match self.clock.advance(sample.time_s) {
@@ -628,6 +654,7 @@ impl Detector for RadiusDeviation {
                 self.axle_baseline = self.axle.theta()[0];
                 self.slope_baseline = self.axle.theta()[1];
                 self.lat_range_mps2 = self.learned_lat_range();
+                self.load_steps.learned();
                 let ticks = p.axle_memory_s / 0.012;
                 if let Ok(tracking) = Rls::new(*self.axle.theta(), 1.0, 1.0 - 1.0 / ticks) {
                     let cov = *self.axle.covariance();
@@ -716,6 +743,14 @@ impl Detector for RadiusDeviation {
             self.smoothed[w] += k * (block_mean[w] - self.smoothed[w]);
         }
         let offset = self.offset();
+        // With GPS the common part follows the absolute radius's average, which is slower.
+        let settle_s = if self.absolute() {
+            p.smoothing_s.max(p.gps_smoothing_s)
+        } else {
+            p.smoothing_s
+        };
+        self.load_steps
+            .block(elapsed, self.smoothed.map(|m| m + offset), settle_s);
         // The slip slope follows the friction; while it differs from the learned one, the
         // intercept is only as good as the slope change times the traction it was seen at.
         let slope_error = (self.axle.theta()[1] - self.slope_baseline) * traction_rms;
@@ -851,7 +886,8 @@ impl Detector for RadiusDeviation {
         for (_, m) in self.block_moments.iter() {
             w.f64s(&m.to_parts());
         }
-        w.f64s(&self.scatter.into_array().map(|s| s.to_parts()[1]));
+        w.f64s(&self.scatter.into_array().map(|s| s.to_parts()[1]))
+            .f64s(&self.load_steps.parts());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -943,6 +979,19 @@ impl Detector for RadiusDeviation {
             let mut lasts = [f64::NAN; 4];
             r.f64s(&mut lasts)?;
             block = Some((timer, side, axle, axle_n, traction2, moments, lasts));
+        }
+        // The radius steps at load-change events (absent from an older state: every present
+        // decrease is taken as a load's, fading as a counted load does).
+        next.load_steps = LoadSteps::default();
+        if r.is_empty() && next.learned() {
+            next.load_steps.resumed(next.radius_change());
+        } else if !r.is_empty() {
+            let mut parts = [0.0; LOAD_STEPS_PARTS];
+            r.f64s(&mut parts)?;
+            next.load_steps = LoadSteps::from_parts(parts).ok_or_else(|| Error::Snapshot {
+                detector: "radius-deviation".into(),
+                reason: "the load steps are not a state".into(),
+            })?;
         }
         r.finish()?;
         if !(next.learned_s.is_finite()

@@ -230,3 +230,57 @@ fn curves_sharper_than_the_learning_saw_are_not_a_deflation() {
     let out = run_detector(cfg, &mut d, RadiusDeviation::alarm, 0.0).unwrap();
     assert_eq!(out.first_alarm, None);
 }
+
+/// What the radius deviation tells the supervisor's load rule (`Detector::load_explained`):
+/// 300 kg put on the rear seat at a stop steps both rear radii by about 0.55 %, beyond the
+/// decrease at which the test's evidence turns positive (about 0.35 %), and stays explained for
+/// the rest of the drive; a rear left tyre that
+/// loses 25 % of its air half an hour later, with no stop, shrinks beyond the load's step
+/// and is not. The context's load-change flag is made here as the context stage makes it
+/// (a door opened at a standstill, held for 600 s after moving off).
+#[test]
+fn a_load_step_is_explained_and_a_later_deflation_is_not() {
+    use itpms_core::{Detector, VehicleContext};
+    for (puncture, rl_explained) in [(false, true), (true, false)] {
+        let mut cfg = SimConfig::new(Cycle::Regulation, 4800.0, 7);
+        cfg.faults.push("load:+300kg:rear@1200s".parse().unwrap());
+        if puncture {
+            cfg.faults
+                .push("puncture:rl:-25%@3000s/60s".parse().unwrap());
+        }
+        let mut sim = itpms_sim::Simulator::new(cfg).unwrap();
+        let mut d = RadiusDeviation::new().unwrap();
+        let (mut door_at_stop, mut changed_until_s) = (false, f64::NEG_INFINITY);
+        let mut ctx = VehicleContext::default();
+        while let Some(tick) = sim.next_tick().unwrap() {
+            let s = &tick.sample;
+            let speed = s.wheel_speed_radps.fl.get().unwrap_or(0.0) * 0.3;
+            let moving = speed > 1.0;
+            if !moving && s.door_open.get() == Some(true) {
+                door_at_stop = true;
+            } else if moving && door_at_stop {
+                door_at_stop = false;
+                changed_until_s = s.time_s + 600.0;
+            }
+            ctx.load_changed = s.time_s < changed_until_s;
+            let _ = d.update(s, &ctx);
+        }
+        let rear = d.radius_change();
+        let explained = d
+            .load_explained()
+            .expect("learned, with a load-change event");
+        println!(
+            "puncture {puncture}: rear radii {:.3} / {:.3} %, counted load {:.3} / {:.3} %, explained {explained:?}",
+            100.0 * rear.rl,
+            100.0 * rear.rr,
+            100.0 * d.load_decrease().rl,
+            100.0 * d.load_decrease().rr
+        );
+        assert!(
+            rear.rr < -0.0035,
+            "the load shrinks the rear radii past the level"
+        );
+        assert!(explained.contains(Wheel::RR));
+        assert_eq!(explained.contains(Wheel::RL), rl_explained);
+    }
+}

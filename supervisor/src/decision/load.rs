@@ -17,8 +17,12 @@
 //! tyre alone there once its evidence reaches
 //! [`load_excursion_margin`](crate::DecisionParams::load_excursion_margin) times that (and
 //! at least the whole level): its calibrated reliability in that context. A detector
-//! without one (the radius methods: added mass moves the radii without bound) always needs
-//! a second.
+//! without one (the radius methods: added mass moves the radii without bound) needs a
+//! second, unless it measures when its evidence arose
+//! ([`Detector::load_explained`](itpms_core::Detector)): a wheel whose deflation such a
+//! detector reports no load on board can explain (its radius shrank further than the steps
+//! it took at the stops: a leak over days of short drives, each of which opens a period) is
+//! not suspect, and the detector decides it alone at the whole level.
 
 use alloc::vec;
 use alloc::vec::Vec;
@@ -52,6 +56,9 @@ pub struct LoadRule {
     excursions: Vec<Option<f64>>,
     /// Whether a load change was possible on the latest tick.
     possible: bool,
+    /// Per detector, the wheels whose deflation it measures a load could explain (`None`:
+    /// it cannot tell), as reported on the latest tick.
+    explained: Vec<Option<WheelSet>>,
 }
 
 impl LoadRule {
@@ -64,6 +71,7 @@ impl LoadRule {
             suspect: vec![WheelSet::EMPTY; detectors],
             excursions: vec![None; detectors],
             possible: false,
+            explained: vec![None; detectors],
         }
     }
 
@@ -73,6 +81,14 @@ impl LoadRule {
     pub fn set_load_excursions(&mut self, excursions: impl IntoIterator<Item = Option<f64>>) {
         for (slot, x) in self.excursions.iter_mut().zip(excursions) {
             *slot = x.filter(|x| x.is_finite() && *x >= 0.0);
+        }
+    }
+
+    /// Sets, for this tick, the wheels whose deflation each detector measures a load could
+    /// explain ([`Detector::load_explained`](itpms_core::Detector), in detector order).
+    pub fn set_explained(&mut self, explained: impl IntoIterator<Item = Option<WheelSet>>) {
+        for (slot, x) in self.explained.iter_mut().zip(explained) {
+            *slot = x;
         }
     }
 
@@ -116,11 +132,21 @@ impl LoadRule {
         self.possible = possible;
         // Deflation evidence that began to build in that period stays suspect until it has
         // gone again, however long that takes.
+        // A wheel that a detector measures no load can explain is not suspect there.
         let mut suspect = WheelSet::EMPTY;
-        for (a, s) in accumulated.iter().zip(&mut self.suspect) {
+        for ((a, s), x) in accumulated
+            .iter()
+            .zip(&mut self.suspect)
+            .zip(&self.explained)
+        {
+            let explainable = x.unwrap_or(WheelSet::ALL);
             *s = Wheel::ALL
                 .into_iter()
-                .filter(|&w| a[w][Hypothesis::Deflation] > 0.0 && (possible || s.contains(w)))
+                .filter(|&w| {
+                    a[w][Hypothesis::Deflation] > 0.0
+                        && explainable.contains(w)
+                        && (possible || s.contains(w))
+                })
                 .fold(WheelSet::EMPTY, WheelSet::with);
             suspect = suspect.union(*s);
         }
@@ -152,6 +178,10 @@ impl LoadRule {
                         .iter()
                         .zip(&self.excursions)
                         .any(|(a, x)| alone(a, x, w))
+                    || accumulated.iter().zip(&self.explained).any(|(a, x)| {
+                        x.is_some_and(|x| !x.contains(w))
+                            && a[w][Hypothesis::Deflation] >= DECISION_LEVEL
+                    })
             })
             .fold(WheelSet::EMPTY, WheelSet::with)
     }

@@ -151,6 +151,9 @@ impl Supervisor {
         };
         let accumulated = weighting.accumulated();
         let before = self.diagnosis.finding;
+        self.decisions
+            .load_mut()
+            .set_explained(self.detectors.iter().map(|d| d.load_explained()));
         let report = self
             .decisions
             .update(&ctx, &belief, accumulated, malfunction, before);
