@@ -107,21 +107,18 @@ impl LoadSteps {
         self.load_decrease = now.map(|r| if r < 0.0 { -r } else { 0.0 });
     }
 
-    /// One tick at `time_s` with the context's load-change flag and the radii `now`: at the
-    /// start of an event the settled step of the one before is counted (or, unsettled or
-    /// under the share within an outing, merged into this one).
-    pub fn flag(
-        &mut self,
-        time_s: f64,
-        load_changed: bool,
-        now: PerWheel<f64>,
-        tolerance: PerWheel<f64>,
-    ) {
+    /// One tick's load-change flag of the context: whether a load-change event starts that
+    /// [`event`](Self::event) must be told of (with the tyres learned).
+    pub fn starts(&mut self, load_changed: bool) -> bool {
         let starts = load_changed && !self.event_active;
         self.event_active = load_changed;
-        if !starts || self.stop_radius.fl.is_nan() {
-            return;
-        }
+        starts && !self.stop_radius.fl.is_nan()
+    }
+
+    /// A load-change event starts at `time_s` with the radii `now`: the settled step of the
+    /// one before is counted (or, unsettled or under the share within an outing, merged
+    /// into this one).
+    pub fn event(&mut self, time_s: f64, now: PerWheel<f64>, tolerance: PerWheel<f64>) {
         let apart_s = time_s - self.event_s;
         let outing = (0.0..OUTING_S).contains(&apart_s);
         self.event_s = time_s;
@@ -313,8 +310,10 @@ mod tests {
 
         /// A stop with a load-change event, then `driven_s` of valid driving on `radii`.
         fn drive(&mut self, radii: PerWheel<f64>, driven_s: usize) {
-            self.steps.flag(self.time_s, true, self.radii, tol());
-            self.steps.flag(self.time_s, false, self.radii, tol());
+            if self.steps.starts(true) {
+                self.steps.event(self.time_s, self.radii, tol());
+            }
+            assert!(!self.steps.starts(false));
             self.time_s += self.gap_s;
             for _ in 0..driven_s {
                 self.steps.block(1.0, radii, SMOOTHING_S);

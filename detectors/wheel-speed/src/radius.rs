@@ -522,12 +522,10 @@ impl Detector for RadiusDeviation {
         let p = self.params;
         let car = self.car;
         // A load-change event: the radii of the drive before are the stop's.
-        self.load_steps.flag(
-            sample.time_s,
-            context.load_changed,
-            self.radius_change(),
-            car.tolerance,
-        );
+        if self.load_steps.starts(context.load_changed) {
+            let now = self.radius_change();
+            self.load_steps.event(sample.time_s, now, car.tolerance);
+        }
         // The tyres warm while driving and cool at standstills and over the gaps.
         self.warm_up.advance(sample);
         let step_s = match self.clock.advance(sample.time_s) {
