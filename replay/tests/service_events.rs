@@ -327,10 +327,9 @@ fn a_cold_morning_within_ten_percent_is_no_loss() {
 /// fuller than at the reset. A pressure rise common to all four grows the loaded front
 /// axle's radii about twice as much as the rear's; with the fullest tyre in radius taken as
 /// unchanged, the radius deviation reads the rear tyres as losing air, and its drive-to-drive
-/// drift (the accelerometer's and the yaw rate's offsets) adds to it. Fails today (issue 21
-/// open); run with `--include-ignored`.
+/// drift (the accelerometer's and the yaw rate's offsets) adds to it. It failed (the rear
+/// left named after 5504 s) until both offsets of the drive were taken off.
 #[test]
-#[ignore = "fails today: a warm spell reads as a deflated rear tyre on a front-heavy hatch (docs/validation.md, a year)"]
 fn a_warm_spell_is_no_loss() {
     let car = itpms_sim::fleet::Fleet::standard()
         .variant(0)

@@ -35,6 +35,13 @@ const TRAILER_DRAG_AREA_M2: f64 = 1.0;
 const RELAXATION_LENGTH_M: f64 = 0.4;
 /// How long a door stays open for a standstill event (loading, tyre work), s.
 const DOORS_OPEN_S: f64 = 20.0;
+/// The range of the standstill a drive begins with (ignition on, seat belt, gear), s.
+const START_STANDSTILL_S: [f64; 2] = [2.0, 10.0];
+/// The driver brakes for an urban stop within this distance of the segment's end, m, once
+/// stopping at it takes [`STOP_DECEL_MPS2`].
+const STOP_LINE_M: f64 = 40.0;
+/// The deceleration at which the driver begins the last braking for a stop, m/s^2.
+const STOP_DECEL_MPS2: f64 = 1.5;
 
 /// What a run is: vehicle, cycle, seed, duration and faults.
 #[derive(Clone, Debug)]
@@ -208,11 +215,12 @@ struct Payload {
 #[derive(Clone, Copy, Debug, PartialEq)]
 enum Halt {
     None,
-    /// Braking to a stop; then dwell (s), ignition off if true; index of the fault.
+    /// Braking to a stop; then dwell (s), ignition off if true; index of the fault (none
+    /// for a stop of the route).
     Braking {
         dwell_s: f64,
         ignition_off: bool,
-        fault: usize,
+        fault: Option<usize>,
     },
     /// Standing still until the time.
     Dwell {
@@ -447,7 +455,11 @@ impl Simulator {
             curvature: 0.0,
             a_lat_filtered: 0.0,
             a_long_filtered: 0.0,
-            halt: Halt::None,
+            // A drive begins standing: the seconds between the ignition and driving off.
+            halt: Halt::Dwell {
+                until_s: Stream::new(seed, 16)
+                    .uniform(START_STANDSTILL_S[0], START_STANDSTILL_S[1]),
+            },
             stop_consumed_until_m: f64::NEG_INFINITY,
             brake_active: false,
             doors_open_until_s: f64::NEG_INFINITY,
@@ -778,7 +790,7 @@ impl Simulator {
             self.halt = Halt::Braking {
                 dwell_s,
                 ignition_off,
-                fault: i,
+                fault: Some(i),
             };
             return;
         }
@@ -838,17 +850,21 @@ impl Simulator {
         if let Halt::Braking { .. } = self.halt {
             a_cmd = a_cmd.min(-1.5);
         }
-        // Urban stops at segment ends.
+        // Urban stops at segment ends: the driver, slowing for the stop line, brakes to a
+        // standstill there and waits.
         if self.halt == Halt::None
             && let Some(stop_s) = seg.stop_s
-            && seg.start_m + seg.length_m - self.s < 3.0
-            && self.v < 0.5
+            && seg.start_m + seg.length_m - self.s < STOP_LINE_M
+            && self.v * self.v >= 2.0 * STOP_DECEL_MPS2 * (seg.start_m + seg.length_m - self.s)
             && self.stop_consumed_until_m < seg.start_m + seg.length_m
         {
             self.stop_consumed_until_m = seg.start_m + seg.length_m;
-            self.halt = Halt::Dwell {
-                until_s: self.t + stop_s,
+            self.halt = Halt::Braking {
+                dwell_s: stop_s,
+                ignition_off: false,
+                fault: None,
             };
+            a_cmd = a_cmd.min(-1.5);
         }
         let mass = self.total_mass_kg();
         // A trailer's wheels carry what the hitch does not; it pulls with its inertia, rolling
@@ -908,9 +924,10 @@ impl Simulator {
             } if self.v <= 0.0 => {
                 self.v = 0.0;
                 self.a = 0.0;
-                if let Some(a) = self.applied.get_mut(fault)
+                if let Some(i) = fault
+                    && let Some(a) = self.applied.get_mut(i)
                     && matches!(
-                        self.cfg.faults.get(fault).map(|f| f.kind),
+                        self.cfg.faults.get(i).map(|f| f.kind),
                         Some(FaultKind::Stop | FaultKind::IgnitionOff)
                     )
                 {

@@ -518,3 +518,44 @@ fn regulation_procedures_deflate_during_the_stop_after_the_warm_soak() {
         after / warm
     );
 }
+
+/// Town driving stands still at its stops, and every drive begins standing: a car's bus
+/// shows the wheels at zero at the lights and after the ignition (where ESC units zero their
+/// yaw rate). The share of standing time of a town drive is printed: the urban drive cycles
+/// stand for about a quarter to two fifths of their time (ECE-15 31 %, WLTC low phase 26 %).
+#[test]
+fn town_drives_stop_at_their_stops_and_every_drive_begins_standing() {
+    let standing = |cycle, duration_s: f64, seed| {
+        let mut sim = Simulator::new(SimConfig::new(cycle, duration_s, seed)).unwrap();
+        let (mut standing_s, mut first_moving_s, mut stops) = (0.0, f64::NAN, 0);
+        let (mut last_t, mut was_standing) = (0.0, true);
+        while let Some(tick) = sim.next_tick().unwrap() {
+            let t = tick.sample.time_s;
+            let zero = Wheel::ALL
+                .iter()
+                .all(|&w| tick.sample.wheel_speed_radps[w].get() == Some(0.0));
+            if zero && tick.truth.speed_mps == 0.0 {
+                standing_s += t - last_t;
+                if !was_standing {
+                    stops += 1;
+                }
+            } else if first_moving_s.is_nan() {
+                first_moving_s = t;
+            }
+            was_standing = zero && tick.truth.speed_mps == 0.0;
+            last_t = t;
+        }
+        (standing_s / duration_s, first_moving_s, stops)
+    };
+    let (share, first, stops) = standing(Cycle::Urban, 600.0, 3);
+    println!(
+        "urban: standing {:.0} % of the time, {stops} stops, driving off after {first:.1} s",
+        100.0 * share
+    );
+    assert!((0.1..0.45).contains(&share), "standing share {share}");
+    assert!(stops >= 5, "{stops} stops in 10 min of town");
+    for seed in 0..5 {
+        let (_, first, _) = standing(Cycle::Motorway, 20.0, seed);
+        assert!((2.0..10.5).contains(&first), "drove off after {first} s");
+    }
+}

@@ -56,6 +56,19 @@ impl WheelInputs {
         })
     }
 
+    /// The same inputs with `offset_radps` (a yaw-rate sensor's offset, [`YawOffset`])
+    /// taken off the yaw rate, and the cornering kinematics with it.
+    ///
+    /// [`YawOffset`]: crate::inputs::YawOffset
+    pub fn without_yaw_offset(self, geometry: &VehicleGeometry, offset_radps: f64) -> Self {
+        let yaw = self.yaw_radps - offset_radps;
+        WheelInputs {
+            yaw_radps: yaw,
+            path_factors: geometry.path_factors(yaw, self.speed_mps),
+            ..self
+        }
+    }
+
     /// Wheel speeds with the cornering geometry divided out.
     pub fn compensated(&self) -> PerWheel<f64> {
         self.omega_radps.zip(self.path_factors).map(|(w, f)| w / f)

@@ -22,6 +22,11 @@
 //!   that the low-friction part of the slope, off by `slip_slope_spread` of itself, explains
 //!   is not counted (a dead band: none on a dry road, most of the contrast on snow).
 //!
+//! Two sensor offsets of the drive are taken off: the longitudinal accelerometer's (in the
+//! tractive acceleration; [`AccelOffset`], the mean of `a_x - dv/dt` shrunk by the mean
+//! grade's spread), and the yaw-rate sensor's, measured while the car stands ([`YawOffset`]),
+//! which would otherwise read as a left-right radius difference of `track * offset / v`.
+//!
 //! Braking, slip control, hard acceleration, strong cornering and low speed are left out, and
 //! so are curves sharper than three times the RMS lateral acceleration of the learning (or
 //! 2 m/s^2): the frozen side-contrast model does not extrapolate.
@@ -54,7 +59,7 @@ use serde::{Deserialize, Serialize};
 
 use itpms_core::inputs::{
     ACCEL_OFFSET_PARTS, AccelOffset, BlockTimer, DrivingLimits, Scatter, Welford, WheelInputs,
-    read_accel_long,
+    YAW_OFFSET_PARTS, YawOffset, read_accel_long,
 };
 use itpms_core::{Axle, RoadLoad, VehicleDescription, VehicleGeometry};
 
@@ -324,6 +329,10 @@ impl RadiusParams {
             cusum: PerWheel::splat(cusum),
             warm_up: car.warm_up,
             accel_offset: AccelOffset::new(car.accel_offset_sd_mps2),
+            yaw_offset: YawOffset::default(),
+            learn_offset: Welford::default(),
+            learned_axle_baseline: 0.0,
+            anchoring: false,
             load_steps: LoadSteps::default(),
         })
     }
@@ -378,6 +387,16 @@ pub struct RadiusDeviation {
     warm_up: WarmTyres,
     /// The longitudinal accelerometer's offset this drive.
     accel_offset: AccelOffset,
+    /// The yaw-rate sensor's offset this drive, from its standstills.
+    yaw_offset: YawOffset,
+    /// The accelerometer offset's estimate over the learning's axle-contrast samples: the
+    /// learned intercept holds the slip slope times its error.
+    learn_offset: Welford,
+    /// The axle contrast's intercept at the end of learning.
+    learned_axle_baseline: f64,
+    /// Whether the drive the tyres were learned in goes on: while it does, the intercept
+    /// follows the offset's estimate as it improves.
+    anchoring: bool,
     /// The radius steps at load-change events: which decreases the loads on board explain.
     load_steps: LoadSteps,
 }
@@ -528,6 +547,16 @@ impl Detector for RadiusDeviation {
         }
         // The tyres warm while driving and cool at standstills and over the gaps.
         self.warm_up.advance(sample);
+        // The drive goes on through standstills: the accelerometer's offset is kept, and the
+        // yaw-rate sensor's is measured there.
+        if self.accel_offset.tick(sample.time_s) {
+            self.anchoring = false;
+        }
+        let standing = Wheel::ALL
+            .iter()
+            .all(|&w| sample.wheel_speed_radps[w].get() == Some(0.0));
+        let yaw_sensor = sample.yaw_rate_radps.finite();
+        self.yaw_offset.add(sample.time_s, yaw_sensor, standing);
         let step_s = match self.clock.advance(sample.time_s) {
             Ok(step) => step,
             Err(reason) => {
@@ -543,6 +572,11 @@ impl Detector for RadiusDeviation {
             }
         };
         let inputs = match WheelInputs::read(sample, &car.geometry, p.limits.min_speed_mps) {
+            // The cornering kinematics from the yaw rate without its offset (a yaw rate from
+            // the steering angle has its own, which no standstill shows).
+            Ok(i) if yaw_sensor.is_some() => {
+                i.without_yaw_offset(&car.geometry, self.yaw_offset.offset_radps())
+            }
             Ok(i) => i,
             Err(reason) => {
                 self.yaw_smoothed_radps = f64::NAN;
@@ -624,6 +658,7 @@ impl Detector for RadiusDeviation {
                 m.update(&phi_side, c);
             }
             self.axle.update(&phi_axle, axle);
+            self.learn_offset.add(self.accel_offset.offset_mps2());
             if let Some(g) = gps_log {
                 self.gps_baseline.add(g);
             }
@@ -650,6 +685,8 @@ impl Detector for RadiusDeviation {
                 // From here on the axle model forgets, so that its slip slope follows the
                 // road's friction; its intercept is compared with this baseline.
                 self.axle_baseline = self.axle.theta()[0];
+                self.learned_axle_baseline = self.axle_baseline;
+                self.anchoring = true;
                 self.slope_baseline = self.axle.theta()[1];
                 self.lat_range_mps2 = self.learned_lat_range();
                 self.load_steps.learned();
@@ -679,6 +716,13 @@ impl Detector for RadiusDeviation {
                 (since.clamp(0.0, 1.0) / p.gps_smoothing_s).min(1.0)
             };
             self.gps_dev += k * (dev - self.gps_dev);
+        }
+        // The intercept was learned with the offset's estimate of then; later in the same
+        // drive the estimate is better (it averages more of the grade out), and the intercept
+        // is what the slip slope times the change makes of it.
+        if self.anchoring {
+            self.axle_baseline = self.learned_axle_baseline
+                + self.slope_baseline * (self.accel_offset.offset_mps2() - self.learn_offset.mean);
         }
         self.axle.update(&phi_axle, axle);
         let mut axle_residual = 0.0;
@@ -885,7 +929,11 @@ impl Detector for RadiusDeviation {
             w.f64s(&m.to_parts());
         }
         w.f64s(&self.scatter.into_array().map(|s| s.to_parts()[1]))
-            .f64s(&self.load_steps.parts());
+            .f64s(&self.load_steps.parts())
+            .f64s(&self.yaw_offset.parts())
+            .f64s(&self.learn_offset.to_parts())
+            .f64(self.learned_axle_baseline)
+            .bool(self.anchoring);
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -991,10 +1039,31 @@ impl Detector for RadiusDeviation {
                 reason: "the load steps are not a state".into(),
             })?;
         }
+        // The yaw-rate offset of the drive in progress (absent from an older state: measured
+        // afresh, as after an ignition cycle).
+        next.yaw_offset = YawOffset::default();
+        if !r.is_empty() {
+            let mut parts = [0.0; YAW_OFFSET_PARTS];
+            r.f64s(&mut parts)?;
+            next.yaw_offset.restore(parts)?;
+        }
+        // The learning drive's offset (absent from an older state: the intercept as it is).
+        next.learn_offset = Welford::default();
+        next.learned_axle_baseline = next.axle_baseline;
+        next.anchoring = false;
+        if !r.is_empty() {
+            let mut parts = [0.0; 3];
+            r.f64s(&mut parts)?;
+            next.learn_offset = Welford::from_parts(parts);
+            next.learned_axle_baseline = r.f64()?;
+            next.anchoring = r.bool()?;
+        }
         r.finish()?;
         if !(next.learned_s.is_finite()
             && next.gps_dev.is_finite()
-            && next.axle_baseline.is_finite())
+            && next.axle_baseline.is_finite()
+            && next.learned_axle_baseline.is_finite()
+            && next.learn_offset.mean.is_finite())
             || next.smoothed.iter().any(|(_, x)| !x.is_finite())
         {
             return Err(Error::Snapshot {

@@ -284,3 +284,68 @@ fn a_load_step_is_explained_and_a_later_deflation_is_not() {
         assert_eq!(explained.contains(Wheel::RL), rl_explained);
     }
 }
+
+/// A yaw-rate sensor whose offset moves by 0.01 rad/s between the drive the tyres were
+/// learned in and the next (3 sd of a usual sensor's spread; added to the simulator's own
+/// offset of each drive) would read as a left-right radius difference of `track * 0.01 / v`,
+/// about 0.15 % on both axles in town. The detector measures the offset while the car stands
+/// and takes it off: the side contrasts of the second drive stay within a few hundredths of
+/// a percent.
+#[test]
+fn a_yaw_rate_offset_of_the_drive_is_not_a_radius_difference() {
+    use itpms_core::{Detector, PerWheel, Signal, VehicleContext};
+    use itpms_sim::TyreCondition;
+    let vehicle = itpms_sim::VehicleDescription::default();
+    let tyres = TyreCondition {
+        cold_pressure_kpa: PerWheel::from_fn(|w| vehicle.axle(w.axle()).placard_pressure_kpa),
+        radius_scale: PerWheel::new(1.0012, 0.9991, 1.0004, 0.9993),
+        tread_worn_mm: PerWheel::splat(1.0),
+        radius_offset_mm: PerWheel::splat(0.0),
+        temperature_rise_k: PerWheel::splat(0.0),
+    };
+    let mut d = RadiusDeviation::new().unwrap();
+    let ctx = VehicleContext::default();
+    let mut clock_s = 0.0;
+    let mut means = [0.0; 2];
+    for (k, (cycle, duration_s, offset_radps)) in [
+        (Cycle::Mixed, 1500.0, 0.005),
+        (Cycle::Urban, 1200.0, -0.005),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let cfg = SimConfig {
+            tyres: Some(tyres),
+            clock_start_s: clock_s,
+            ..SimConfig::new(cycle, duration_s, 21 + k as u64)
+        };
+        let mut sim = itpms_sim::Simulator::new(cfg).unwrap();
+        let (mut sums, mut n, mut last) = ([0.0; 2], 0.0, [f64::NAN; 3]);
+        while let Some(tick) = sim.next_tick().unwrap() {
+            let mut sample = tick.sample;
+            if let Some(yaw) = sample.yaw_rate_radps.finite() {
+                sample.yaw_rate_radps = Signal::Valid(yaw + offset_radps);
+            }
+            let _ = d.update(&sample, &ctx);
+            let c = d.contrasts();
+            if d.learned() && c != last {
+                last = c;
+                sums[0] += c[0];
+                sums[1] += c[1];
+                n += 1.0;
+            }
+        }
+        means = sums.map(|s| s / f64::max(n, 1.0));
+        clock_s += duration_s + 12.0 * 3600.0;
+    }
+    println!(
+        "second drive's side contrasts: front {:+.4} %, rear {:+.4} %",
+        100.0 * means[0],
+        100.0 * means[1]
+    );
+    assert!(d.learned());
+    assert!(
+        means.iter().all(|m| m.abs() < 0.0003),
+        "side contrasts {means:?}"
+    );
+}
