@@ -31,6 +31,21 @@ impl WheelInputs {
         geometry: &VehicleGeometry,
         min_speed_mps: f64,
     ) -> Result<Self, Unavailable> {
+        Self::read_without_yaw_offset(sample, geometry, min_speed_mps, 0.0)
+    }
+
+    /// As [`read`](Self::read), with `offset_radps` (a yaw-rate sensor's offset,
+    /// [`YawOffset`]) taken off the yaw rate where it comes from the sensor, and the cornering
+    /// kinematics with it (a yaw rate from the steering angle has its own offset, which no
+    /// standstill shows).
+    ///
+    /// [`YawOffset`]: crate::inputs::YawOffset
+    pub fn read_without_yaw_offset(
+        sample: &VehicleSample<'_>,
+        geometry: &VehicleGeometry,
+        min_speed_mps: f64,
+        offset_radps: f64,
+    ) -> Result<Self, Unavailable> {
         let mut omega = PerWheel::splat(0.0);
         for w in Wheel::ALL {
             omega[w] = match sample.wheel_speed_radps[w] {
@@ -45,28 +60,18 @@ impl WheelInputs {
         if speed.is_nan() || speed < min_speed_mps || Wheel::ALL.iter().any(|&w| omega[w] <= 0.0) {
             return Err(Unavailable::OutsideConditions);
         }
-        let yaw = geometry
+        let mut yaw = geometry
             .yaw_rate(sample, speed)
             .ok_or(Unavailable::MissingSignal(SignalId::YawRate))?;
+        if sample.yaw_rate_radps.finite().is_some() {
+            yaw -= offset_radps;
+        }
         Ok(WheelInputs {
             omega_radps: omega,
             speed_mps: speed,
             yaw_radps: yaw,
             path_factors: geometry.path_factors(yaw, speed),
         })
-    }
-
-    /// The same inputs with `offset_radps` (a yaw-rate sensor's offset, [`YawOffset`])
-    /// taken off the yaw rate, and the cornering kinematics with it.
-    ///
-    /// [`YawOffset`]: crate::inputs::YawOffset
-    pub fn without_yaw_offset(self, geometry: &VehicleGeometry, offset_radps: f64) -> Self {
-        let yaw = self.yaw_radps - offset_radps;
-        WheelInputs {
-            yaw_radps: yaw,
-            path_factors: geometry.path_factors(yaw, self.speed_mps),
-            ..self
-        }
     }
 
     /// Wheel speeds with the cornering geometry divided out.

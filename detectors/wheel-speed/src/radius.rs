@@ -555,8 +555,8 @@ impl Detector for RadiusDeviation {
         let standing = Wheel::ALL
             .iter()
             .all(|&w| sample.wheel_speed_radps[w].get() == Some(0.0));
-        let yaw_sensor = sample.yaw_rate_radps.finite();
-        self.yaw_offset.add(sample.time_s, yaw_sensor, standing);
+        self.yaw_offset
+            .add(sample.time_s, sample.yaw_rate_radps.finite(), standing);
         let step_s = match self.clock.advance(sample.time_s) {
             Ok(step) => step,
             Err(reason) => {
@@ -571,12 +571,13 @@ impl Detector for RadiusDeviation {
                 return Evidence::unavailable(reason);
             }
         };
-        let inputs = match WheelInputs::read(sample, &car.geometry, p.limits.min_speed_mps) {
-            // The cornering kinematics from the yaw rate without its offset (a yaw rate from
-            // the steering angle has its own, which no standstill shows).
-            Ok(i) if yaw_sensor.is_some() => {
-                i.without_yaw_offset(&car.geometry, self.yaw_offset.offset_radps())
-            }
+        // The cornering kinematics from the yaw rate without its offset.
+        let inputs = match WheelInputs::read_without_yaw_offset(
+            sample,
+            &car.geometry,
+            p.limits.min_speed_mps,
+            self.yaw_offset.offset_radps(),
+        ) {
             Ok(i) => i,
             Err(reason) => {
                 self.yaw_smoothed_radps = f64::NAN;
