@@ -173,6 +173,9 @@ pub trait Surface {
 pub struct Road {
     tracks: TrackPair,
     heights: Vec<[f64; 2]>,
+    /// Each point's height averaged with its two neighbours (the contact patch), filled one
+    /// point behind `heights`.
+    patch: Vec<[f64; 2]>,
     /// Index of the next grid point to generate.
     next: u64,
     scale: f64,
@@ -187,6 +190,7 @@ impl Road {
         Road {
             tracks: TrackPair::new(tracks),
             heights: vec![[0.0; 2]; RING],
+            patch: vec![[0.0; 2]; RING],
             next: 0,
             scale: f64::NAN,
             cobble_rng: cobbles,
@@ -219,6 +223,17 @@ impl Road {
             let slot = (self.next % RING as u64) as usize;
             if let Some(cell) = self.heights.get_mut(slot) {
                 *cell = h;
+            }
+            // The point before this one has both its neighbours now.
+            if let Some(i) = self.next.checked_sub(1) {
+                let (a, b, c) = (self.point(i.saturating_sub(1)), self.point(i), h);
+                let slot = (i % RING as u64) as usize;
+                if let Some(cell) = self.patch.get_mut(slot) {
+                    let [a0, a1] = a;
+                    let [b0, b1] = b;
+                    let [c0, c1] = c;
+                    *cell = [(a0 + b0 + c0) / 3.0, (a1 + b1 + c1) / 3.0];
+                }
             }
             self.next += 1;
         }
@@ -279,13 +294,17 @@ impl Road {
     /// last 400 m generated.
     pub fn height_and_slope(&self, s_m: f64, track: usize) -> (f64, f64) {
         let x = (s_m / GRID_STEP_M).max(1.0);
-        let j = x.floor() as u64;
+        // x >= 1: truncation is the floor.
+        let j = x as u64;
         let frac = x - j as f64;
         let at = |i: u64| {
-            let p = |k: u64| self.point(k).get(track).copied().unwrap_or(0.0);
-            (p(i.saturating_sub(1)) + p(i) + p(i + 1)) / 3.0
+            self.patch
+                .get((i % RING as u64) as usize)
+                .and_then(|p| p.get(track))
+                .copied()
+                .unwrap_or(0.0)
         };
-        let (h0, h1) = (at(j), at(j + 1));
+        let (h0, h1) = (at(j), at(j.saturating_add(1)));
         (h0 + frac * (h1 - h0), (h1 - h0) / GRID_STEP_M)
     }
 }
@@ -312,6 +331,25 @@ mod tests {
         let front = road.height_and_slope(10.0, 0);
         road.extend_to(12.7, &surface);
         assert_eq!(road.height_and_slope(10.0, 0), front);
+    }
+
+    #[test]
+    fn the_height_is_the_contact_patch_mean_joined_linearly() {
+        let mut road = Road::new(Stream::new(3, 1), Stream::new(3, 2));
+        road.extend_to(30.0, &Flat(RoadClass::D, vec![]));
+        let raw = |i: u64, t: usize| road.point(i)[t];
+        let patch = |i: u64, t: usize| (raw(i - 1, t) + raw(i, t) + raw(i + 1, t)) / 3.0;
+        for (s, t) in [(5.0, 0), (17.37, 1), (29.99, 0)] {
+            let j = (s / GRID_STEP_M) as u64;
+            let frac = s / GRID_STEP_M - j as f64;
+            let (h, slope) = road.height_and_slope(s, t);
+            let (h0, h1) = (patch(j, t), patch(j + 1, t));
+            assert!((h - (h0 + frac * (h1 - h0))).abs() < 1e-15, "{s}: {h}");
+            assert!(
+                (slope - (h1 - h0) / GRID_STEP_M).abs() < 1e-12,
+                "{s}: {slope}"
+            );
+        }
     }
 
     #[test]

@@ -5,7 +5,8 @@ use std::f64::consts::PI;
 use std::sync::Arc;
 
 use itpms_core::model::{
-    QuarterCarParams, STANDARD_GRAVITY_MPS2 as G, Tyre, WarmUpParams, gauge_pressure_at_temperature,
+    QuarterCarParams, RadiusLaw, STANDARD_GRAVITY_MPS2 as G, Tyre, WarmUpParams,
+    gauge_pressure_at_temperature,
 };
 use itpms_core::{
     Axle, Block, Gear, PerWheel, RoadClass, Signal, ToothTimes, VehicleSample, Wheel, WheelSet,
@@ -228,6 +229,11 @@ enum Halt {
     },
 }
 
+/// Simulator steps between two samples of a signal sampled at `rate_hz` (at least one).
+fn steps_per_sample(rate_hz: f64) -> u64 {
+    (1.0 / (STEP_S * rate_hz)).round().max(1.0) as u64
+}
+
 /// The simulator. Deterministic from its seed.
 pub struct Simulator {
     cfg: SimConfig,
@@ -298,6 +304,12 @@ pub struct Simulator {
     static_deflection_m: PerWheel<f64>,
     curb_corner_mass_kg: PerWheel<f64>,
     slip: PerWheel<f64>,
+    /// Steps between high-rate wheel-speed samples (none without them).
+    high_rate_every: Option<u64>,
+    /// Steps between chassis acceleration samples.
+    chassis_every: u64,
+    /// Each tyre's rolling-radius law at the pressure it was last computed for, Pa.
+    radius_laws: PerWheel<(f64, Option<RadiusLaw>)>,
     time_offset_s: f64,
     trailer_kg: f64,
 }
@@ -515,6 +527,10 @@ impl Simulator {
             static_deflection_m: PerWheel::splat(0.0),
             curb_corner_mass_kg: PerWheel::splat(0.0),
             slip: PerWheel::splat(0.0),
+            radius_laws: PerWheel::splat((f64::NAN, None)),
+            high_rate_every: (cfg.vehicle.sensors.high_rate_wheel_speed_hz > 0.0)
+                .then(|| steps_per_sample(cfg.vehicle.sensors.high_rate_wheel_speed_hz)),
+            chassis_every: steps_per_sample(cfg.vehicle.sensors.chassis_accel_hz),
             time_offset_s: 0.0,
             trailer_kg: 0.0,
             veh: Arc::new(cfg.vehicle.clone()),
@@ -1032,7 +1048,13 @@ impl Simulator {
             let spread =
                 r0 * (self.radius_scale[w] - 1.0) - self.tread_worn_m[w] + self.radius_offset_m[w];
             let runout = veh.tyre_runout_m / r0;
-            let re = tyre.map_or(f64::NAN, |t| t.effective_rolling_radius_m(p, load)) + spread;
+            // The pressure changes only now and then: its terms of the radius are kept.
+            let (law_p, law) = &mut self.radius_laws[w];
+            if *law_p != p || law.is_none() {
+                *law_p = p;
+                *law = tyre.map(|t| t.radius_law(p));
+            }
+            let re = law.map_or(f64::NAN, |l| l.radius_m(load)) + spread;
             // Slip builds up over the tyre's relaxation length, so it follows the load
             // through a first-order lag; a (nearly) lifted wheel keeps a third of its
             // static grip through the wheel's inertia.
@@ -1053,25 +1075,22 @@ impl Simulator {
             self.truth.pressure_kpa[w] = p / 1e3;
         }
         // High-rate wheel speed.
-        let hr_hz = veh.sensors.high_rate_wheel_speed_hz;
-        if hr_hz > 0.0 {
-            let every = (1000.0 / hr_hz).round().max(1.0) as u64;
-            if self.step_count.is_multiple_of(every) {
-                for w in Wheel::ALL {
-                    let v = self.wheels[w].tooth_speed(self.t);
-                    let buf = &mut self.hr_wheel[w];
-                    if buf.is_empty() {
-                        self.block_start_s = self.t;
-                    }
-                    if buf.len() < buf.capacity() {
-                        buf.push(v);
-                    }
+        if let Some(every) = self.high_rate_every
+            && self.step_count.is_multiple_of(every)
+        {
+            for w in Wheel::ALL {
+                let v = self.wheels[w].tooth_speed(self.t);
+                let buf = &mut self.hr_wheel[w];
+                if buf.is_empty() {
+                    self.block_start_s = self.t;
+                }
+                if buf.len() < buf.capacity() {
+                    buf.push(v);
                 }
             }
         }
         // Chassis acceleration at its rate.
-        let every = (1000.0 / veh.sensors.chassis_accel_hz).round().max(1.0) as u64;
-        if veh.sensors.chassis_sensors && self.step_count.is_multiple_of(every) {
+        if veh.sensors.chassis_sensors && self.step_count.is_multiple_of(self.chassis_every) {
             let sd = veh.sensors.chassis_accel_noise_mps2;
             let three =
                 veh.sensors.body_accelerometers == BodyAccelerometers::FrontCornersRearCentre;

@@ -111,7 +111,9 @@ impl WheelRotation {
 
     /// Run-out factor of the rolling radius at the current angle: `1 + eps cos(angle)`.
     pub fn runout_factor(&self, runout_fraction: f64) -> f64 {
-        1.0 + runout_fraction * (self.angle_rad + self.runout_phase).cos()
+        // libm's cos: the same to the last bit or so, and a few times faster than the
+        // platform's (this runs four times every simulated millisecond).
+        1.0 + runout_fraction * libm::cos(self.angle_rad + self.runout_phase)
     }
 
     /// Advances one step: the rim turns at the kinematic speed `omega_kin` plus the torsional

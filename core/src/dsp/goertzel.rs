@@ -246,6 +246,10 @@ impl GoertzelBank {
 
     /// Drops the block in progress (after a gap or outside conditions).
     pub fn abandon_block(&mut self) {
+        // No sample since the last block ended or was dropped: the states are already zero.
+        if self.n == 0 {
+            return;
+        }
         for s in self.state.iter_mut().flatten() {
             *s = 0.0;
         }

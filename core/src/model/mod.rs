@@ -18,6 +18,7 @@ pub use regression::{
 };
 pub use road_state::RoadStateModel;
 pub use tyre::{
-    STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams, gauge_pressure_at_temperature,
+    RadiusLaw, STANDARD_ATMOSPHERE_PA, STANDARD_GRAVITY_MPS2, Tyre, TyreParams,
+    gauge_pressure_at_temperature,
 };
 pub use warm_up::{WARM_UP_PARTS, WarmTyres, WarmUp, WarmUpParams, warm_pressure_change};

@@ -164,15 +164,53 @@ impl Tyre {
     /// Effective rolling radius at gauge pressure `pressure_pa` under wheel load `load_n`
     /// (negative loads count as 0), m.
     pub fn effective_rolling_radius_m(&self, pressure_pa: f64, load_n: f64) -> f64 {
+        self.radius_law(pressure_pa).radius_m(load_n)
+    }
+
+    /// The effective rolling radius as a function of the load at gauge pressure
+    /// `pressure_pa`: the pressure's terms computed once for a caller that evaluates many
+    /// loads at one pressure (a simulator's every step).
+    pub fn radius_law(&self, pressure_pa: f64) -> RadiusLaw {
         let p = &self.params;
+        RadiusLaw {
+            at_reference_load_m: p.unloaded_radius_m
+                - p.radius_deflection_ratio * self.deflection_m(pressure_pa, p.reference_load_n),
+            sensitivity_m_per_n: self.load_sensitivity_m_per_n(pressure_pa),
+            reference_load_n: p.reference_load_n,
+        }
+    }
+}
+
+/// A tyre's effective rolling radius at one pressure, linear in the wheel load
+/// ([`Tyre::radius_law`]).
+///
+/// ```
+/// use itpms_core::model::TyreParams;
+///
+/// let tyre = TyreParams::default().check()?;
+/// let law = tyre.radius_law(230e3);
+/// assert_eq!(law.radius_m(4000.0), tyre.effective_rolling_radius_m(230e3, 4000.0));
+/// # Ok::<(), itpms_core::Error>(())
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RadiusLaw {
+    /// The radius at the tyre's reference load, m.
+    pub at_reference_load_m: f64,
+    /// `dr_e/dFz`, m/N.
+    pub sensitivity_m_per_n: f64,
+    /// The tyre's reference load, N.
+    pub reference_load_n: f64,
+}
+
+impl RadiusLaw {
+    /// The effective rolling radius under wheel load `load_n` (negative loads count as 0), m.
+    pub fn radius_m(&self, load_n: f64) -> f64 {
         let load = if load_n.is_nan() {
             f64::NAN
         } else {
             load_n.max(0.0)
         };
-        p.unloaded_radius_m
-            - p.radius_deflection_ratio * self.deflection_m(pressure_pa, p.reference_load_n)
-            - self.load_sensitivity_m_per_n(pressure_pa) * (load - p.reference_load_n)
+        self.at_reference_load_m - self.sensitivity_m_per_n * (load - self.reference_load_n)
     }
 }
 
