@@ -2,7 +2,7 @@
 
 use alloc::vec::Vec;
 
-use itpms_core::decision::{CommonLossBand, Cusum, contaminated_shift_llr};
+use itpms_core::decision::{CommonLossBand, Cusum, gaussian_shift_llr};
 use itpms_core::inputs::{Scatter, TickClock};
 use itpms_core::{
     ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
@@ -74,11 +74,6 @@ pub struct SpectrumParams {
     /// FMVSS 138 deflation of all four, and no wheel was monitored until every wheel had
     /// all 20; this value was chosen after seeing that test-half failure.
     pub monitor_windows: u32,
-    /// Half width of the span of bins whose log powers locate the resonance's peak, Hz (4:
-    /// the resonance is several hertz wide; over the three highest bins one 30 s window's
-    /// estimate scattered by 1.0 Hz on the default car, over +-4 Hz by 0.7 Hz, over +-6 Hz
-    /// by 0.75 Hz; chosen on the default car and the fleet's tuning half, docs/validation.md).
-    pub peak_fit_half_width_hz: f64,
     /// Least peak prominence (peak over band mean) for an estimate to count (2: chosen on
     /// the fleet's tuning half, where at 3 the rear wheels of light front-heavy cars had
     /// learned 5 to 12 of their 20 windows after the 20 min before an FMVSS 138 deflation).
@@ -95,12 +90,6 @@ pub struct SpectrumParams {
     /// wheels of a front-heavy saloon peaked 8 Hz low now and then and named a neighbour of
     /// the punctured tyre).
     pub spurious_shifts: f64,
-    /// The share of the monitored estimates taken as spurious peaks, spread evenly over the
-    /// drops accepted (within `spurious_shifts` designed drops either way): one window's
-    /// evidence is then bounded, so that a few odd windows cannot decide (0.05: 2-5 % of
-    /// the default car's and the fleet's tuning half's windows peaked further out than
-    /// that; 0 gives the plain Gaussian test).
-    pub spurious_share: f64,
     /// The share of the resonance drop the torsional mode's model gives at that loss that
     /// the test is designed for (the spectral peak of the road-excited mode moves less than
     /// the mode: 0.65 gives 1.5 Hz of the default tyre's 2.3 Hz).
@@ -129,13 +118,11 @@ impl Default for SpectrumParams {
             window_blocks: 15,
             learn_windows: 20,
             monitor_windows: 10,
-            peak_fit_half_width_hz: 4.0,
             min_prominence: 2.0,
             mask_half_width_hz: 1.0,
             outlier_hz: 3.0,
             design_loss: 0.2,
             spurious_shifts: 2.5,
-            spurious_share: 0.05,
             shift_share: 0.65,
             tolerance_share: 0.2,
             sigma_floor_hz: 0.5,
@@ -232,15 +219,8 @@ impl SpectrumParams {
             2.0,
             f64::from(self.learn_windows),
         )?;
-        Error::check_range(
-            "peak_fit_half_width_hz",
-            self.peak_fit_half_width_hz,
-            2.0 * self.bin_hz,
-            f64::from(self.bins) * self.bin_hz,
-        )?;
         Error::check_positive("min_prominence", self.min_prominence)?;
         Error::check_positive("spurious_shifts", self.spurious_shifts)?;
-        Error::check_range("spurious_share", self.spurious_share, 0.0, 0.5)?;
         Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
         Error::check_positive("outlier_hz", self.outlier_hz)?;
         Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
@@ -481,11 +461,7 @@ impl Detector for WheelSpectrum {
     /// are on another scale). The references of the cold tyre kept the version: a state
     /// stored before holds no warm-up (the tyres are taken as cold) and references learned
     /// partly warm, which read at most the peak's share of the warm-up low (0.3 Hz on the
-    /// default tyre, inside the tolerated band) until the next reset. The peak located over
-    /// `peak_fit_half_width_hz` instead of three bins kept it as well: the layout is the same,
-    /// and its estimates sit 0.2-0.5 Hz above the three bins' on the cars measured, so a
-    /// reference learned before reads the tyre that much fuller, never emptier, until the
-    /// next reset.
+    /// default tyre, inside the tolerated band) until the next reset.
     fn version(&self) -> u32 {
         2
     }
@@ -594,10 +570,9 @@ impl Detector for WheelSpectrum {
         let forgiven = p
             .common_loss
             .forgiven(CommonLossBand::common_of(&self.loss_level));
-        let fit_bins = libm::round(p.peak_fit_half_width_hz / p.bin_hz) as usize;
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
-            let estimate = self.channels[w].bank.finish_window_broad(fit_bins);
+            let estimate = self.channels[w].bank.finish_window();
             let Some((f_warm, prominence)) = estimate else {
                 continue;
             };
@@ -643,13 +618,7 @@ impl Detector for WheelSpectrum {
             };
             let forgiven_hz = forgiven * hz_per_loss;
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
-            let outlier_density = p.spurious_share / (2.0 * p.spurious_shifts * shift);
-            let llr = contaminated_shift_llr(
-                drop - forgiven_hz - tolerance,
-                shift - tolerance,
-                sigma,
-                outlier_density,
-            );
+            let llr = gaussian_shift_llr(drop - forgiven_hz - tolerance, shift - tolerance, sigma);
             self.cusum[w].update(llr, sample.time_s);
             // The reference goes on learning up to `learn_windows` (a reference of
             // `monitor_windows` agreeing estimates did not begin on a spurious peak: it does

@@ -10,11 +10,8 @@
 //! 1 kHz for the default 28-68 Hz band: a quarter of the filter-bank work), high-passes it,
 //! takes its power spectrum on fixed bins with a Goertzel filter bank (Hann-windowed blocks, constant memory,
 //! no FFT, nothing allocated after construction), averages the blocks of a window, and reads
-//! the resonance off the peak, located by the least-squares parabola through the log powers
-//! within 4 Hz of it (the resonance is several hertz wide: a third less scatter than three
-//! bins give). After a reset it learns each wheel's reference resonance; then each window's
-//! drop from the reference gives deflation evidence, as the log-likelihood ratio of a
-//! Gaussian with a share of spurious peaks, so that no single window weighs much.
+//! the resonance off the peak, refined by a parabola. After a reset it learns each wheel's
+//! reference resonance; then each window's drop from the reference gives deflation evidence.
 //!
 //! Its zone is 40-140 km/h: above, the rotation harmonics of the encoder's tooth errors reach
 //! the resonance band; below, excitation and tooth rate are low.
