@@ -1,5 +1,6 @@
 //! [`Cusum`]: Page's one-sided CUSUM on log-likelihood-ratio increments, and the Gaussian
-//! mean-shift increment it usually sums ([`gaussian_shift_llr`]).
+//! mean-shift increment it usually sums ([`gaussian_shift_llr`]), also with a share of
+//! outliers ([`contaminated_shift_llr`]).
 
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +19,41 @@ use crate::error::Error;
 pub fn gaussian_shift_llr(x: f64, shift: f64, sigma: f64) -> f64 {
     let v = (shift * x - 0.5 * shift * shift) / (sigma * sigma);
     if v.is_finite() && sigma > 0.0 { v } else { 0.0 }
+}
+
+/// Log-likelihood ratio of one measurement `x` for a mean shift to `shift` against mean 0,
+/// when the measurement is Gaussian with sd `sigma` but for outliers spread with density
+/// `outlier_density` (per unit of `x`, the same under both hypotheses):
+/// `ln((N(x; shift, sigma) + d) / (N(x; 0, sigma) + d))`. An outlier far from both means
+/// weighs nearly nothing, and no single measurement weighs more than
+/// `ln(1 + 1 / (sigma sqrt(2 pi) d))` either way, where the Gaussian ratio grows without
+/// bound; near the two means it is the Gaussian ratio. `outlier_density` 0 gives
+/// [`gaussian_shift_llr`]. Zero for non-finite input, a non-positive `sigma` or a negative
+/// density.
+///
+/// ```
+/// use itpms_core::decision::{contaminated_shift_llr, gaussian_shift_llr};
+/// assert_eq!(contaminated_shift_llr(0.5, 1.0, 1.0, 0.01), 0.0); // half-way
+/// // Far out, a Gaussian measurement would decide alone; with outliers it weighs little.
+/// assert!(gaussian_shift_llr(8.0, 1.0, 1.0) > 7.0);
+/// assert!(contaminated_shift_llr(8.0, 1.0, 1.0, 0.01) < 0.1);
+/// ```
+pub fn contaminated_shift_llr(x: f64, shift: f64, sigma: f64, outlier_density: f64) -> f64 {
+    if outlier_density == 0.0 {
+        return gaussian_shift_llr(x, shift, sigma);
+    }
+    if !(x.is_finite() && shift.is_finite() && sigma > 0.0 && outlier_density > 0.0) {
+        return 0.0;
+    }
+    // ln(N + d) from ln N, without underflow: max + ln(1 + e^-|difference|).
+    let ln_d = libm::log(outlier_density);
+    let ln_norm = -libm::log(sigma * libm::sqrt(2.0 * core::f64::consts::PI));
+    let ln_plus_d = |z: f64| {
+        let ln_n = ln_norm - 0.5 * z * z;
+        ln_n.max(ln_d) + libm::log1p(libm::exp(-libm::fabs(ln_n - ln_d)))
+    };
+    let v = ln_plus_d((x - shift) / sigma) - ln_plus_d(x / sigma);
+    if v.is_finite() { v } else { 0.0 }
 }
 
 /// Page's one-sided CUSUM: `S = max(0, S + increment)`, alarm when `S >= threshold`, with
@@ -115,6 +151,41 @@ impl Cusum {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_contaminated_ratio_is_the_gaussian_near_the_means_and_bounded_far_out() {
+        let (shift, sigma, d) = (1.2, 0.6, 0.05 / 7.4);
+        let bound = libm::log1p(1.0 / (sigma * libm::sqrt(2.0 * core::f64::consts::PI) * d));
+        for i in -400..=400 {
+            let x = f64::from(i) * 0.05;
+            let v = contaminated_shift_llr(x, shift, sigma, d);
+            // Symmetric about half the shift, bounded, and as the Gaussian at the means.
+            let mirrored = contaminated_shift_llr(shift - x, shift, sigma, d);
+            assert!((v + mirrored).abs() < 1e-9, "{x}: {v} {mirrored}");
+            assert!(v.abs() <= bound + 1e-12, "{x}: {v} > {bound}");
+            assert_eq!(
+                contaminated_shift_llr(x, shift, sigma, 0.0),
+                gaussian_shift_llr(x, shift, sigma)
+            );
+            let tiny = contaminated_shift_llr(x, shift, sigma, 1e-300);
+            if x.abs() < 3.0 {
+                assert!(
+                    (tiny - gaussian_shift_llr(x, shift, sigma)).abs() < 1e-9,
+                    "{x}"
+                );
+            }
+        }
+        // At the shift: ln((N(0) + d) / (N(shift) + d)) by hand.
+        let n =
+            |z: f64| libm::exp(-0.5 * z * z) / (sigma * libm::sqrt(2.0 * core::f64::consts::PI));
+        let by_hand = libm::log((n(0.0) + d) / (n(shift / sigma) + d));
+        assert!((contaminated_shift_llr(shift, shift, sigma, d) - by_hand).abs() < 1e-12);
+        for bad in [f64::NAN, f64::INFINITY] {
+            assert_eq!(contaminated_shift_llr(bad, shift, sigma, d), 0.0);
+        }
+        assert_eq!(contaminated_shift_llr(1.0, shift, 0.0, d), 0.0);
+        assert_eq!(contaminated_shift_llr(1.0, shift, sigma, -1.0), 0.0);
+    }
 
     #[test]
     fn cusum_ignores_nan_and_rejects_bad_threshold() {

@@ -15,7 +15,7 @@ mod suspension;
 
 pub use common_loss::CommonLossBand;
 
-pub use cusum::{Cusum, gaussian_shift_llr};
+pub use cusum::{Cusum, contaminated_shift_llr, gaussian_shift_llr};
 pub use learned::LearnedTests;
 pub use shift_test::{Direction, SHIFT_TEST_PARTS, ShiftParams, ShiftTest};
 pub use suspension::{

@@ -261,68 +261,159 @@ impl GoertzelBank {
     /// The peak of the window's spectrum, refined by a parabola through the three highest
     /// bins, and its prominence (peak over the mean of the band); then starts a new window.
     /// `None` if no block was accumulated or the peak sits on the band edge or next to a
-    /// masked bin.
+    /// masked bin. For a line (a sine); a broad resonance is better found by
+    /// [`finish_window_broad`](Self::finish_window_broad).
     pub fn finish_window(&mut self) -> Option<(f64, f64)> {
-        let blocks = self.blocks;
-        self.blocks = 0;
-        let result = if blocks == 0 {
-            None
-        } else {
-            // Mean power per bin over the blocks that saw it; three-bin smoothing over the
-            // bins that have a value.
-            let value = |i: usize| -> Option<f64> {
-                match (self.power.get(i), self.counts.get(i)) {
-                    (Some(&p), Some(&c)) if c > 0 => Some(p / f64::from(c)),
-                    _ => None,
-                }
+        let result = self.peak().and_then(|peak| {
+            let (a, b, c) = (
+                peak.smooth(peak.best.wrapping_sub(1))?,
+                peak.smooth(peak.best)?,
+                peak.smooth(peak.best + 1)?,
+            );
+            let denom = a - 2.0 * b + c;
+            let delta = if denom < 0.0 {
+                0.5 * (a - c) / denom
+            } else {
+                0.0
             };
-            let smooth = |i: usize| -> Option<f64> {
-                let centre = value(i)?;
-                let (mut sum, mut weight) = (0.5 * centre, 0.5);
-                for j in [i.wrapping_sub(1), i + 1] {
-                    if let Some(v) = value(j) {
-                        sum += 0.25 * v;
-                        weight += 0.25;
-                    }
-                }
-                Some(sum / weight)
-            };
-            let n = self.power.len();
-            let (mut best, mut best_v) = (0usize, f64::NEG_INFINITY);
-            let (mut total, mut seen) = (0.0, 0usize);
-            for i in 0..n {
-                if let Some(v) = value(i) {
-                    total += v;
-                    seen += 1;
-                }
-                if i == 0 || i + 1 >= n {
-                    continue;
-                }
-                if let Some(v) = smooth(i)
-                    && v > best_v
-                {
-                    best = i;
-                    best_v = v;
-                }
-            }
-            let mean = total / seen.max(1) as f64;
-            match (smooth(best.wrapping_sub(1)), smooth(best), smooth(best + 1)) {
-                (Some(a), Some(b), Some(c)) if best > 0 && mean > 0.0 => {
-                    let denom = a - 2.0 * b + c;
-                    let delta = if denom < 0.0 {
-                        0.5 * (a - c) / denom
-                    } else {
-                        0.0
-                    };
-                    let f = self.f0_hz + (best as f64 + delta.clamp(-0.5, 0.5)) * self.df_hz;
-                    Some((f, b / mean))
-                }
-                _ => None,
-            }
-        };
+            Some((
+                self.f0_hz + (peak.best as f64 + delta.clamp(-0.5, 0.5)) * self.df_hz,
+                peak.prominence,
+            ))
+        });
         self.clear_window();
         result
     }
+
+    /// The peak of a broad resonance in the window's spectrum and its prominence (peak over
+    /// the mean of the band); then starts a new window. The highest bin of the smoothed
+    /// spectrum is refined by the vertex of the least-squares parabola through the log
+    /// powers of the bins within `half_width_bins` of it that have a value: a resonance
+    /// several bins wide is located by many bins instead of the three that a line needs,
+    /// and the scatter of one window's estimate falls accordingly. `None` if no block was
+    /// accumulated, the peak sits on the band edge, fewer than five bins of the span have
+    /// a value, or the log powers there are not concave.
+    pub fn finish_window_broad(&mut self, half_width_bins: usize) -> Option<(f64, f64)> {
+        let result = self.peak().and_then(|peak| {
+            let lo = peak.best.saturating_sub(half_width_bins);
+            let hi = peak.best.saturating_add(half_width_bins);
+            let points = (lo..=hi).filter_map(|i| {
+                let v = peak.value(i)?;
+                (v > 0.0).then(|| (i as f64 - peak.best as f64, libm::log(v)))
+            });
+            let vertex = parabola_vertex(points, 5)?;
+            let span = half_width_bins as f64;
+            Some((
+                self.f0_hz + (peak.best as f64 + vertex.clamp(-span, span)) * self.df_hz,
+                peak.prominence,
+            ))
+        });
+        self.clear_window();
+        result
+    }
+
+    /// The window's mean spectrum and its highest smoothed bin (not on the band's edge).
+    fn peak(&self) -> Option<Peak<'_>> {
+        if self.blocks == 0 {
+            return None;
+        }
+        let mut peak = Peak {
+            power: &self.power,
+            counts: &self.counts,
+            best: 0,
+            prominence: 0.0,
+        };
+        let n = self.power.len();
+        let (mut best_v, mut total, mut seen) = (f64::NEG_INFINITY, 0.0, 0usize);
+        for i in 0..n {
+            if let Some(v) = peak.value(i) {
+                total += v;
+                seen += 1;
+            }
+            if i == 0 || i + 1 >= n {
+                continue;
+            }
+            if let Some(v) = peak.smooth(i)
+                && v > best_v
+            {
+                peak.best = i;
+                best_v = v;
+            }
+        }
+        let mean = total / seen.max(1) as f64;
+        if peak.best == 0 || mean.is_nan() || mean <= 0.0 {
+            return None;
+        }
+        peak.prominence = peak.smooth(peak.best)? / mean;
+        Some(peak)
+    }
+}
+
+/// A window's mean spectrum and the bin holding its smoothed maximum.
+struct Peak<'a> {
+    power: &'a [f64],
+    counts: &'a [u32],
+    best: usize,
+    prominence: f64,
+}
+
+impl Peak<'_> {
+    /// Mean power of bin `i` over the blocks that saw it.
+    fn value(&self, i: usize) -> Option<f64> {
+        match (self.power.get(i), self.counts.get(i)) {
+            (Some(&p), Some(&c)) if c > 0 => Some(p / f64::from(c)),
+            _ => None,
+        }
+    }
+
+    /// Three-bin smoothing over the bins that have a value.
+    fn smooth(&self, i: usize) -> Option<f64> {
+        let centre = self.value(i)?;
+        let (mut sum, mut weight) = (0.5 * centre, 0.5);
+        for j in [i.wrapping_sub(1), i + 1] {
+            if let Some(v) = self.value(j) {
+                sum += 0.25 * v;
+                weight += 0.25;
+            }
+        }
+        Some(sum / weight)
+    }
+}
+
+/// The abscissa of the vertex of the least-squares parabola `y = a + b x + c x^2` through
+/// `points`; `None` with fewer than `min_points` points, a singular fit or one that is not
+/// concave (`c >= 0`).
+fn parabola_vertex(points: impl Iterator<Item = (f64, f64)>, min_points: usize) -> Option<f64> {
+    // Sums of x^k (k = 0..4) and of x^k y (k = 0..2).
+    let (mut sx, mut sy) = ([0.0f64; 5], [0.0f64; 3]);
+    let mut count = 0usize;
+    for (x, y) in points {
+        let mut xk = 1.0;
+        for (k, s) in sx.iter_mut().enumerate() {
+            *s += xk;
+            if let Some(t) = sy.get_mut(k) {
+                *t += xk * y;
+            }
+            xk *= x;
+        }
+        count += 1;
+    }
+    if count < min_points.max(3) {
+        return None;
+    }
+    let [s0, s1, s2, s3, s4] = sx;
+    let [t0, t1, t2] = sy;
+    // The normal equations by Cramer's rule; only b and c are needed.
+    let det3 = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1])
+            - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
+    let d = det3([[s0, s1, s2], [s1, s2, s3], [s2, s3, s4]]);
+    let b = det3([[s0, t0, s2], [s1, t1, s3], [s2, t2, s4]]) / d;
+    let c = det3([[s0, s1, t0], [s1, s2, t1], [s2, s3, t2]]) / d;
+    let vertex = -b / (2.0 * c);
+    (d != 0.0 && c < 0.0 && vertex.is_finite()).then_some(vertex)
 }
 
 #[cfg(test)]
@@ -456,5 +547,78 @@ mod tests {
         }
         let (f, _) = bank.finish_window().unwrap();
         assert!((f - 52.2).abs() < 0.15, "{f}");
+    }
+
+    #[test]
+    fn the_parabola_through_a_gaussians_log_finds_its_centre_with_bins_missing() {
+        let centre = 1.37;
+        let points = (-8..=8).filter(|&i| i != 2 && i != -5).map(|i| {
+            let x = f64::from(i);
+            (
+                x,
+                libm::log(3.0 * libm::exp(-0.5 * (x - centre) * (x - centre) / 9.0)),
+            )
+        });
+        let vertex = parabola_vertex(points, 5).unwrap();
+        assert!((vertex - centre).abs() < 1e-9, "{vertex}");
+        // Too few points, a line, a valley.
+        let few = [(0.0, 1.0), (1.0, 2.0), (2.0, 1.5), (3.0, 0.0)];
+        assert_eq!(parabola_vertex(few.into_iter(), 5), None);
+        let line = (0..7).map(|i| (f64::from(i), 2.0 * f64::from(i)));
+        assert_eq!(parabola_vertex(line, 5), None);
+        let valley = (0..7).map(|i| (f64::from(i), f64::from((i - 3) * (i - 3))));
+        assert_eq!(parabola_vertex(valley, 5), None);
+    }
+
+    /// White noise through a two-pole resonator at `fs` = 250 Hz, one window of `blocks`
+    /// blocks of 2 s per call, from the generator state `rng`.
+    fn resonance_window(bank: &mut GoertzelBank, rng: &mut u64, blocks: usize) {
+        let (fs, f_pole, r) = (250.0, 44.3, 0.97);
+        let theta = 2.0 * PI * f_pole / fs;
+        let (a1, a2) = (2.0 * r * libm::cos(theta), -r * r);
+        let (mut y1, mut y2) = (0.0, 0.0);
+        for _ in 0..blocks * 500 + 200 {
+            let mut x = 0.0;
+            for _ in 0..4 {
+                *rng ^= *rng << 13;
+                *rng ^= *rng >> 7;
+                *rng ^= *rng << 17;
+                x += (*rng >> 11) as f64 / (1u64 << 53) as f64 - 0.5;
+            }
+            let y = x + a1 * y1 + a2 * y2;
+            (y2, y1) = (y1, y);
+            bank.push(y);
+        }
+    }
+
+    #[test]
+    fn finds_a_broad_resonance_with_less_scatter_than_three_bins() {
+        // The resonator's power peaks where cos(w) = (1 + r^2) cos(theta) / (2 r).
+        let (fs, r) = (250.0, 0.97);
+        let theta = 2.0 * PI * 44.3 / fs;
+        let peak_hz = libm::acos((1.0 + r * r) * libm::cos(theta) / (2.0 * r)) * fs / (2.0 * PI);
+        let mut rng = 0x2545_f491_4f6c_dd1du64;
+        let (mut broad_err, mut three_err) = (Vec::new(), Vec::new());
+        for _ in 0..40 {
+            let mut bank = GoertzelBank::new(28.0, 0.5, 81, fs, 500);
+            let mut same = bank.clone();
+            let state = rng;
+            resonance_window(&mut bank, &mut rng, 15);
+            let mut again = state;
+            resonance_window(&mut same, &mut again, 15);
+            broad_err.push(bank.finish_window_broad(8).unwrap().0 - peak_hz);
+            three_err.push(same.finish_window().unwrap().0 - peak_hz);
+        }
+        let rms = |e: &[f64]| libm::sqrt(e.iter().map(|x| x * x).sum::<f64>() / e.len() as f64);
+        let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+        // Unbiased within a tenth of the resonance's half-power width (about 2.4 Hz here)
+        // and scattering less than the three highest bins do (0.16 against 0.26 Hz).
+        assert!(mean(&broad_err).abs() < 0.25, "{}", mean(&broad_err));
+        assert!(
+            rms(&broad_err) < 0.8 * rms(&three_err),
+            "{} vs {}",
+            rms(&broad_err),
+            rms(&three_err)
+        );
     }
 }

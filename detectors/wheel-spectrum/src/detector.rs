@@ -2,7 +2,7 @@
 
 use alloc::vec::Vec;
 
-use itpms_core::decision::{CommonLossBand, Cusum, gaussian_shift_llr};
+use itpms_core::decision::{CommonLossBand, Cusum, contaminated_shift_llr};
 use itpms_core::inputs::{Scatter, TickClock};
 use itpms_core::{
     ContextQuantity, DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude,
@@ -74,6 +74,21 @@ pub struct SpectrumParams {
     /// FMVSS 138 deflation of all four, and no wheel was monitored until every wheel had
     /// all 20; this value was chosen after seeing that test-half failure.
     pub monitor_windows: u32,
+    /// Half width of the span of bins whose log powers locate the resonance's peak, Hz (4:
+    /// the resonance is several hertz wide; over the three highest bins one 30 s window's
+    /// estimate scattered by 1.0 Hz on the default car, over +-4 Hz by 0.7 Hz, over +-6 Hz
+    /// by 0.75 Hz; chosen on the default car and the fleet's tuning half, docs/validation.md).
+    pub peak_fit_half_width_hz: f64,
+    /// An estimate is learned into a wheel's reference only if it lies within this of the
+    /// other wheels' (their median, in the same window; where no other wheel has one, their
+    /// monitored references), Hz (5): a lightly excited wheel's spectrum on a smooth road
+    /// peaks near the band's edges now and then, and a reference begun there took later
+    /// spurious peaks for drops (a rear left learned at 68 Hz, its front at 49 Hz, in the
+    /// fleet soak). The four tyres of a car have one torsional mode within a few hertz: one
+    /// window's estimates scatter by 0.7 Hz on the default car, and a staggered fitment
+    /// moves the resonance of one axle by less than this. A wheel that never agrees (a
+    /// compact spare learned after a reset) is not monitored.
+    pub learn_agreement_hz: f64,
     /// Least peak prominence (peak over band mean) for an estimate to count (2: chosen on
     /// the fleet's tuning half, where at 3 the rear wheels of light front-heavy cars had
     /// learned 5 to 12 of their 20 windows after the 20 min before an FMVSS 138 deflation).
@@ -90,6 +105,12 @@ pub struct SpectrumParams {
     /// wheels of a front-heavy saloon peaked 8 Hz low now and then and named a neighbour of
     /// the punctured tyre).
     pub spurious_shifts: f64,
+    /// The share of the monitored estimates taken as spurious peaks, spread evenly over the
+    /// drops accepted (within `spurious_shifts` designed drops either way): one window's
+    /// evidence is then bounded, so that a few odd windows cannot decide (0.05: 2-5 % of
+    /// the default car's and the fleet's tuning half's windows peaked further out than
+    /// that; 0 gives the plain Gaussian test).
+    pub spurious_share: f64,
     /// The share of the resonance drop the torsional mode's model gives at that loss that
     /// the test is designed for (the spectral peak of the road-excited mode moves less than
     /// the mode: 0.65 gives 1.5 Hz of the default tyre's 2.3 Hz).
@@ -118,11 +139,14 @@ impl Default for SpectrumParams {
             window_blocks: 15,
             learn_windows: 20,
             monitor_windows: 10,
+            peak_fit_half_width_hz: 4.0,
+            learn_agreement_hz: 5.0,
             min_prominence: 2.0,
             mask_half_width_hz: 1.0,
             outlier_hz: 3.0,
             design_loss: 0.2,
             spurious_shifts: 2.5,
+            spurious_share: 0.05,
             shift_share: 0.65,
             tolerance_share: 0.2,
             sigma_floor_hz: 0.5,
@@ -219,8 +243,16 @@ impl SpectrumParams {
             2.0,
             f64::from(self.learn_windows),
         )?;
+        Error::check_range(
+            "peak_fit_half_width_hz",
+            self.peak_fit_half_width_hz,
+            2.0 * self.bin_hz,
+            f64::from(self.bins) * self.bin_hz,
+        )?;
+        Error::check_positive("learn_agreement_hz", self.learn_agreement_hz)?;
         Error::check_positive("min_prominence", self.min_prominence)?;
         Error::check_positive("spurious_shifts", self.spurious_shifts)?;
+        Error::check_range("spurious_share", self.spurious_share, 0.0, 0.5)?;
         Error::check_range("mask_half_width_hz", self.mask_half_width_hz, 0.0, 10.0)?;
         Error::check_positive("outlier_hz", self.outlier_hz)?;
         Error::check_positive("sigma_floor_hz", self.sigma_floor_hz)?;
@@ -318,6 +350,39 @@ impl Channel {
             f.clear();
         }
         self.bank.abandon_block();
+    }
+}
+
+/// Whether wheel `w`'s estimate `f` agrees within `agreement_hz` with the median of the
+/// other wheels' `estimates` of the same window, or where none has one, with the median of
+/// their monitored `references`; true where neither exists (nothing to check against).
+fn agrees_with_the_others(
+    w: Wheel,
+    f: f64,
+    estimates: &PerWheel<Option<f64>>,
+    references: &PerWheel<Option<f64>>,
+    agreement_hz: f64,
+) -> bool {
+    let median_of_others = |values: &PerWheel<Option<f64>>| {
+        let mut others = [0.0; 3];
+        let mut n = 0;
+        for (v, x) in values.iter() {
+            if v != w
+                && let Some(x) = *x
+                && let Some(slot) = others.get_mut(n)
+            {
+                *slot = x;
+                n += 1;
+            }
+        }
+        let others = others.get_mut(..n).filter(|o| !o.is_empty())?;
+        others.sort_unstable_by(f64::total_cmp);
+        let (lo, hi) = (others.get(n.saturating_sub(1) / 2)?, others.get(n / 2)?);
+        Some(0.5 * (lo + hi))
+    };
+    match median_of_others(estimates).or_else(|| median_of_others(references)) {
+        Some(m) => libm::fabs(f - m) <= agreement_hz,
+        None => true,
     }
 }
 
@@ -461,7 +526,11 @@ impl Detector for WheelSpectrum {
     /// are on another scale). The references of the cold tyre kept the version: a state
     /// stored before holds no warm-up (the tyres are taken as cold) and references learned
     /// partly warm, which read at most the peak's share of the warm-up low (0.3 Hz on the
-    /// default tyre, inside the tolerated band) until the next reset.
+    /// default tyre, inside the tolerated band) until the next reset. The peak located over
+    /// `peak_fit_half_width_hz` instead of three bins kept it as well: the layout is the same,
+    /// and its estimates sit 0.2-0.5 Hz above the three bins' on the cars measured, so a
+    /// reference learned before reads the tyre that much fuller, never emptier, until the
+    /// next reset.
     fn version(&self) -> u32 {
         2
     }
@@ -570,27 +639,40 @@ impl Detector for WheelSpectrum {
         let forgiven = p
             .common_loss
             .forgiven(CommonLossBand::common_of(&self.loss_level));
+        let fit_bins = libm::round(p.peak_fit_half_width_hz / p.bin_hz) as usize;
+        // Each wheel's estimate of the cold tyre's resonance: what the predicted warm-up adds
+        // is taken off, as much as the road-excited peak follows the mode (`shift_share`: the
+        // peak moves less than the mode, 84 % of it at -20 % on the default tyre; taking less
+        // off leaves a warm tyre reading fuller, never emptier).
+        let warm_share = p.shift_share * self.car.frequency_per_pressure;
+        let mut estimates = PerWheel::splat(None);
+        for w in Wheel::ALL {
+            let estimate = self.channels[w].bank.finish_window_broad(fit_bins);
+            if let Some((f_warm, prominence)) = estimate
+                && prominence >= p.min_prominence
+            {
+                estimates[w] = Some(f_warm / (1.0 + warm_share * warm[w]));
+            }
+        }
+        let references = self.learned.map(|bands| match bands.get(band) {
+            Some(l) if l.n >= p.monitor_windows => Some(l.mean),
+            _ => None,
+        });
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
-            let estimate = self.channels[w].bank.finish_window();
-            let Some((f_warm, prominence)) = estimate else {
+            let Some(f) = estimates[w] else {
                 continue;
             };
-            // The resonance of the cold tyre: what the predicted warm-up adds is taken off,
-            // as much as the road-excited peak follows the mode (`shift_share`: the peak
-            // moves less than the mode, 84 % of it at -20 % on the default tyre; taking less
-            // off leaves a warm tyre reading fuller, never emptier).
-            let warm_share = p.shift_share * self.car.frequency_per_pressure;
-            let f = f_warm / (1.0 + warm_share * warm[w]);
-            if prominence < p.min_prominence {
-                continue;
-            }
             self.last_estimate[w] = f;
+            let learnable =
+                agrees_with_the_others(w, f, &estimates, &references, p.learn_agreement_hz);
             let Some(reference) = self.learned[w].get_mut(band) else {
                 continue;
             };
             if reference.n < p.monitor_windows {
-                reference.learn(f, p.outlier_hz, true);
+                if learnable {
+                    reference.learn(f, p.outlier_hz, true);
+                }
                 continue;
             }
             let still_learning = reference.n < p.learn_windows;
@@ -618,14 +700,23 @@ impl Detector for WheelSpectrum {
             };
             let forgiven_hz = forgiven * hz_per_loss;
             let (tolerance, shift) = (self.car.tolerance_hz, self.car.shift_hz);
-            let llr = gaussian_shift_llr(drop - forgiven_hz - tolerance, shift - tolerance, sigma);
+            let outlier_density = p.spurious_share / (2.0 * p.spurious_shifts * shift);
+            let llr = contaminated_shift_llr(
+                drop - forgiven_hz - tolerance,
+                shift - tolerance,
+                sigma,
+                outlier_density,
+            );
             self.cusum[w].update(llr, sample.time_s);
             // The reference goes on learning up to `learn_windows` (a reference of
             // `monitor_windows` agreeing estimates did not begin on a spurious peak: it does
             // not start again). On every estimate within `outlier_hz`: learning only those
             // that do not look like a deflation biased the reference upwards and stalled it
             // at 10 windows 0.7 Hz high, which lit the tell-tale in a fault-free town drive.
-            if still_learning && let Some(r) = self.learned[w].get_mut(band) {
+            if still_learning
+                && learnable
+                && let Some(r) = self.learned[w].get_mut(band)
+            {
                 r.learn(f, p.outlier_hz, false);
             }
             e.add(
@@ -816,9 +907,42 @@ impl Detector for WheelSpectrum {
 
 #[cfg(test)]
 mod tests {
-    use super::Learned;
+    use super::{Learned, agrees_with_the_others};
     use alloc::vec;
     use alloc::vec::Vec;
+    use itpms_core::{PerWheel, Wheel};
+
+    /// The median of the other wheels' estimates of the window (the mean of the middle two of
+    /// an even count), else of their references, else nothing to disagree with.
+    #[test]
+    fn an_estimate_is_checked_against_the_median_of_the_other_wheels() {
+        let none = PerWheel::splat(None);
+        let agrees = |f: f64, e: [Option<f64>; 4], r: [Option<f64>; 4]| {
+            agrees_with_the_others(
+                Wheel::RL,
+                f,
+                &PerWheel::from_array(e),
+                &PerWheel::from_array(r),
+                5.0,
+            )
+        };
+        // Both rears peaking at the band's top, both fronts at the resonance: the median of
+        // the others (49, 49, 67) is the fronts'.
+        let window = [Some(49.0), Some(49.5), Some(68.0), Some(67.0)];
+        assert!(!agrees(68.0, window, none.into_array()));
+        assert!(agrees(50.0, window, none.into_array()));
+        // Two others: their mean (49 and 67: 58).
+        let two = [Some(49.0), None, Some(68.0), Some(67.0)];
+        assert!(!agrees(68.0, two, none.into_array()));
+        assert!(agrees(54.0, two, none.into_array()));
+        // Its own estimate and references are never its evidence.
+        let own = [None, None, Some(68.0), None];
+        assert!(agrees(68.0, own, none.into_array()));
+        let refs = [Some(48.0), Some(48.5), Some(68.0), None];
+        assert!(!agrees(68.0, own, refs));
+        assert!(agrees(52.0, own, refs));
+        assert!(!agrees(f64::NAN, window, none.into_array()));
+    }
 
     fn learned(estimates: &[f64]) -> Learned {
         let mut l = Learned::default();

@@ -10,8 +10,13 @@
 //! 1 kHz for the default 28-68 Hz band: a quarter of the filter-bank work), high-passes it,
 //! takes its power spectrum on fixed bins with a Goertzel filter bank (Hann-windowed blocks, constant memory,
 //! no FFT, nothing allocated after construction), averages the blocks of a window, and reads
-//! the resonance off the peak, refined by a parabola. After a reset it learns each wheel's
-//! reference resonance; then each window's drop from the reference gives deflation evidence.
+//! the resonance off the peak, located by the least-squares parabola through the log powers
+//! within 4 Hz of it (the resonance is several hertz wide: a third less scatter than three
+//! bins give). After a reset it learns each wheel's reference resonance, from the estimates
+//! that agree with the other wheels' of the same window (the four tyres share one mode; a
+//! lightly excited wheel's spectrum peaks near the band's edges now and then); then each window's
+//! drop from the reference gives deflation evidence, as the log-likelihood ratio of a
+//! Gaussian with a share of spurious peaks, so that no single window weighs much.
 //!
 //! Its zone is 40-140 km/h: above, the rotation harmonics of the encoder's tooth errors reach
 //! the resonance band; below, excitation and tooth rate are low.

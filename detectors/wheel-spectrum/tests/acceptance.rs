@@ -5,7 +5,7 @@
 
 use itpms_core::decision::CommonLossBand;
 use itpms_core::{
-    Block, Detector, PerWheel, Signal, Unavailable, VehicleContext, VehicleSample, WheelSet,
+    Block, Detector, PerWheel, Signal, Unavailable, VehicleContext, VehicleSample, Wheel, WheelSet,
 };
 use itpms_sim::harness::{fault_free_hours, par_map, run_detector, score};
 use itpms_sim::{Cycle, SimConfig};
@@ -212,16 +212,25 @@ impl Resonant {
     /// Drives `d` for `seconds` with the resonance at `resonance_hz`; returns the largest
     /// deflation increment it gave.
     fn drive(&mut self, d: &mut WheelSpectrum, resonance_hz: f64, seconds: f64) -> f64 {
+        self.drive_each(d, [resonance_hz; 4], seconds)
+    }
+
+    /// As [`drive`](Self::drive), with a resonance per wheel (front left, front right, rear
+    /// left, rear right).
+    fn drive_each(&mut self, d: &mut WheelSpectrum, resonance_hz: [f64; 4], seconds: f64) -> f64 {
         let ctx = VehicleContext::default();
         let dt = 1.0 / Self::RATE_HZ;
-        let w = 2.0 * std::f64::consts::PI * resonance_hz * dt;
-        let r: f64 = (-0.06 * 2.0 * std::f64::consts::PI * resonance_hz * dt).exp();
-        let (a1, a2) = (2.0 * r * w.cos(), -r * r);
+        let coefficients = resonance_hz.map(|f| {
+            let w = 2.0 * std::f64::consts::PI * f * dt;
+            let r: f64 = (-0.06 * 2.0 * std::f64::consts::PI * f * dt).exp();
+            (2.0 * r * w.cos(), -r * r)
+        });
         let mut largest = f64::NEG_INFINITY;
         let ticks = (seconds * Self::RATE_HZ / Self::TICK as f64) as usize;
         for _ in 0..ticks {
             let mut values = [[0.0; Self::TICK]; 4];
             for (wheel, v) in values.iter_mut().enumerate() {
+                let (a1, a2) = coefficients[wheel];
                 for x in v.iter_mut() {
                     let e = self.noise();
                     let [y1, y2] = self.state[wheel];
@@ -336,4 +345,43 @@ fn a_loss_of_all_four_at_once_is_found_once_past_the_band() {
     for (w, l) in smoothed.iter() {
         assert!(*l > 0.15, "{w}: smoothed loss {l}");
     }
+}
+
+/// A wheel whose peak lies far from the other three's (a lightly excited wheel's spectrum
+/// peaking near the band's top) learns no reference from it; it learns once its peak
+/// agrees with theirs. Without the agreement it learns the odd peak as its reference.
+#[test]
+fn a_wheel_learns_only_estimates_that_agree_with_the_other_wheels() {
+    let odd = [45.0, 45.0, 62.0, 45.0];
+    let mut d = WheelSpectrum::new().unwrap();
+    let mut bus = Resonant::new();
+    bus.drive_each(&mut d, odd, 900.0);
+    let windows = d.learned_windows();
+    println!("odd rear left: windows learned {windows:?}");
+    assert_eq!(windows[Wheel::RL], 0);
+    for w in [Wheel::FL, Wheel::FR, Wheel::RR] {
+        assert!(windows[w] >= 20, "{w}: {}", windows[w]);
+    }
+    assert!(d.monitoring() && !d.learned());
+    bus.drive(&mut d, 45.0, 900.0);
+    assert!(d.learned(), "{:?}", d.learned_windows());
+    let reference = d.reference_hz(25.0)[Wheel::RL];
+    assert!(
+        (reference - 45.0).abs() < 1.0,
+        "rear left reference {reference} Hz"
+    );
+
+    let mut d = SpectrumParams {
+        learn_agreement_hz: 1e9,
+        ..SpectrumParams::default()
+    }
+    .build()
+    .unwrap();
+    let mut bus = Resonant::new();
+    bus.drive_each(&mut d, odd, 900.0);
+    let reference = d.reference_hz(25.0)[Wheel::RL];
+    assert!(
+        (reference - 62.0).abs() < 1.5,
+        "rear left reference {reference} Hz"
+    );
 }
