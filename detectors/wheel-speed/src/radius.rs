@@ -20,7 +20,11 @@
 //!   cannot be told from a changed intercept: when the tyres were learned on a low-friction
 //!   road (a learned slope steeper than `dry_slip_slope_per_mps2`), the part of the change
 //!   that the low-friction part of the slope, off by `slip_slope_spread` of itself, explains
-//!   is not counted (a dead band: none on a dry road, most of the contrast on snow).
+//!   is not counted (a dead band: none on a dry road, most of the contrast on snow). A
+//!   tracked slope grown well past the learned one after a load-change event means
+//!   something is pulled (a trailer's traction slips the driven wheels, as a deflation of
+//!   both shrinks them): the load rule is told a load could explain the driven axle's
+//!   decrease ([`RadiusParams::towing_slope_share`]).
 //!
 //! Two sensor offsets of the drive are taken off: the longitudinal accelerometer's (in the
 //! tractive acceleration; [`AccelOffset`], the mean of `a_x - dv/dt` shrunk by the mean
@@ -50,9 +54,9 @@ use itpms_core::estimation::Rls;
 use itpms_core::inputs::TickClock;
 use itpms_core::model::{WARM_UP_PARTS, WarmTyres};
 use itpms_core::{
-    DECISION_LEVEL, Detector, Error, Evidence, Hypothesis, Magnitude, OperatingZone, PerWheel,
-    SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext, VehicleSample,
-    Wheel, WheelSet,
+    DECISION_LEVEL, Detector, DrivenAxle, Error, Evidence, Hypothesis, Magnitude, OperatingZone,
+    PerWheel, SignalId, SignalSet, StateReader, StateWriter, Unavailable, VehicleContext,
+    VehicleSample, Wheel, WheelSet,
 };
 use nalgebra::{SMatrix, SVector};
 use serde::{Deserialize, Serialize};
@@ -82,6 +86,10 @@ const YAW_SMOOTHING_S: f64 = 0.3;
 /// 30 km/h scatters the 1 s blocks several times as much as the open road the tyres may have
 /// been learned on).
 const SCATTER_MEMORY_S: f64 = 300.0;
+/// Smoothing of the slip slope's growth that tells a pulled load
+/// ([`RadiusParams::towing_slope_share`]), s of valid driving: the slope is tracked over a
+/// minute, and wanders by up to 0.3 of the dry slope over single minutes.
+pub const TOWING_SMOOTHING_S: f64 = 300.0;
 /// Least uncertainty of the axle contrast (slip modelling), fraction of radius.
 const AXLE_FLOOR: f64 = 0.001;
 /// Uncertainty of the axle contrast in a block that did not see it, fraction of radius.
@@ -133,6 +141,15 @@ pub struct RadiusParams {
     /// axle contrast that this much more or less slip explains at the block's traction is not
     /// counted as a radius change (nothing on a dry road; most of it on snow).
     pub slip_slope_spread: f64,
+    /// How much steeper than the learned slip slope the tracked one may grow, smoothed over
+    /// [`TOWING_SMOOTHING_S`] of valid driving, before the driven axle's decrease is taken as
+    /// one a load could explain, until the next load-change event, as a share of the car's
+    /// dry-road slip slope (0.5). A trailer pulled, or a heavy load, needs traction the road
+    /// load does not hold: the driven wheels slip more at every tractive acceleration (their
+    /// slope grew by 0.85 of the dry one behind a 1080 kg trailer on a 1442 kg saloon of the
+    /// fleet), which reads as a deflation of both. On the fleet's tuning half without one the
+    /// smoothed growth stayed within 0.3 of the dry slope; a deflation does not steepen it.
+    pub towing_slope_share: f64,
     /// Length of the evidence blocks, s of valid driving.
     pub block_s: f64,
     /// The share of its air a tyre has lost that the test is designed for (0.2: -20 %): on
@@ -172,6 +189,7 @@ impl Default for RadiusParams {
             slip_limit: 0.01,
             dry_slip_margin: 1.25,
             slip_slope_spread: 1.0,
+            towing_slope_share: 0.5,
             block_s: 1.0,
             design_loss: 0.2,
             tolerance_share: 0.4,
@@ -280,6 +298,7 @@ impl RadiusParams {
         self.limits.check()?;
         Error::check_positive("learn_s", self.learn_s)?;
         Error::check_positive("axle_memory_s", self.axle_memory_s)?;
+        Error::check_positive("towing_slope_share", self.towing_slope_share)?;
         Error::check_positive("axle_max_traction_mps2", self.axle_max_traction_mps2)?;
         Error::check_range("low_friction_hold_s", self.low_friction_hold_s, 0.0, 1e6)?;
         Error::check_positive("slip_limit", self.slip_limit)?;
@@ -334,6 +353,8 @@ impl RadiusParams {
             learned_axle_baseline: 0.0,
             anchoring: false,
             load_steps: LoadSteps::default(),
+            slope_growth: f64::NAN,
+            towing: false,
         })
     }
 }
@@ -399,6 +420,12 @@ pub struct RadiusDeviation {
     anchoring: bool,
     /// The radius steps at load-change events: which decreases the loads on board explain.
     load_steps: LoadSteps,
+    /// The tracked slip slope's growth over the learned one, share of the dry slope,
+    /// smoothed over [`TOWING_SMOOTHING_S`] (NaN before a block since the last load event).
+    slope_growth: f64,
+    /// Whether the slope grew past `towing_slope_share` since the last load-change event:
+    /// something is pulled, and the driven axle's decrease may be its traction.
+    towing: bool,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
@@ -496,6 +523,35 @@ impl RadiusDeviation {
             .fold(f64::INFINITY, f64::min)
     }
 
+    /// Follows the slip slope's growth over the learned one after a block of `elapsed_s`
+    /// of valid driving, and notes a pulled load once it passes `towing_slope_share` (see
+    /// there; not on an all-wheel-drive car, whose axle contrast carries no drive slip).
+    fn track_towing(&mut self, elapsed_s: f64) {
+        let dry = self.car.dry_slip_slope_per_mps2;
+        if self.car.geometry.driven == DrivenAxle::All || dry <= 0.0 {
+            return;
+        }
+        let growth = (libm::fabs(self.axle.theta()[1]) - libm::fabs(self.slope_baseline)) / dry;
+        if !growth.is_finite() {
+            return;
+        }
+        self.slope_growth = if self.slope_growth.is_finite() {
+            let k = (elapsed_s / TOWING_SMOOTHING_S).clamp(0.0, 1.0);
+            self.slope_growth + k * (growth - self.slope_growth)
+        } else {
+            growth
+        };
+        if self.slope_growth > self.params.towing_slope_share {
+            self.towing = true;
+        }
+    }
+
+    /// Whether the slip slope says something is pulled since the last load-change event
+    /// (see [`RadiusParams::towing_slope_share`]).
+    pub fn towing(&self) -> bool {
+        self.towing
+    }
+
     /// Empties the sums of the block in progress.
     fn clear_block_sums(&mut self) {
         self.block_side = [0.0; 2];
@@ -533,8 +589,17 @@ impl Detector for RadiusDeviation {
         // the midpoint of the band and the designed decrease, where the test turns positive.
         let car = &self.car;
         let evidence_at = PerWheel::from_fn(|w| 0.5 * (car.tolerance[w] + car.shift[w]));
-        self.load_steps
-            .explained(self.radius_change(), car.tolerance, evidence_at)
+        let explained = self
+            .load_steps
+            .explained(self.radius_change(), car.tolerance, evidence_at);
+        // While something is pulled, the driven wheels' traction slip may be all their
+        // decrease is.
+        let driven = match car.geometry.driven {
+            DrivenAxle::Front if self.towing => WheelSet::of(&[Wheel::FL, Wheel::FR]),
+            DrivenAxle::Rear if self.towing => WheelSet::of(&[Wheel::RL, Wheel::RR]),
+            _ => WheelSet::EMPTY,
+        };
+        explained.map(|x| x.union(driven))
     }
 
     fn update(&mut self, sample: &VehicleSample<'_>, context: &VehicleContext) -> Evidence {
@@ -544,6 +609,9 @@ impl Detector for RadiusDeviation {
         if self.load_steps.starts(context.load_changed) {
             let now = self.radius_change();
             self.load_steps.event(sample.time_s, now, car.tolerance);
+            // What is pulled may have been unhitched at the stop.
+            self.slope_growth = f64::NAN;
+            self.towing = false;
         }
         // The tyres warm while driving and cool at standstills and over the gaps.
         self.warm_up.advance(sample);
@@ -797,6 +865,7 @@ impl Detector for RadiusDeviation {
         // The slip slope follows the friction; while it differs from the learned one, the
         // intercept is only as good as the slope change times the traction it was seen at.
         let slope_error = (self.axle.theta()[1] - self.slope_baseline) * traction_rms;
+        self.track_towing(elapsed);
         // A block without low-traction driving says nothing about the axle contrast.
         let axle_var = if axle_n == 0 {
             AXLE_UNKNOWN * AXLE_UNKNOWN
@@ -934,7 +1003,9 @@ impl Detector for RadiusDeviation {
             .f64s(&self.yaw_offset.parts())
             .f64s(&self.learn_offset.to_parts())
             .f64(self.learned_axle_baseline)
-            .bool(self.anchoring);
+            .bool(self.anchoring)
+            .f64(self.slope_growth)
+            .bool(self.towing);
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -1058,6 +1129,13 @@ impl Detector for RadiusDeviation {
             next.learn_offset = Welford::from_parts(parts);
             next.learned_axle_baseline = r.f64()?;
             next.anchoring = r.bool()?;
+        }
+        // Whether something is pulled (absent from an older state: nothing seen yet).
+        next.slope_growth = f64::NAN;
+        next.towing = false;
+        if !r.is_empty() {
+            next.slope_growth = r.f64()?;
+            next.towing = r.bool()?;
         }
         r.finish()?;
         if !(next.learned_s.is_finite()

@@ -285,6 +285,67 @@ fn a_load_step_is_explained_and_a_later_deflation_is_not() {
     }
 }
 
+/// Runs the radius deviation through `cfg` with the context's load-change flag made as the
+/// context stage makes it (a door opened at a standstill, held for 600 s after moving off).
+fn drive_with_load_events(cfg: SimConfig) -> RadiusDeviation {
+    use itpms_core::{Detector, VehicleContext};
+    let mut sim = itpms_sim::Simulator::new(cfg).unwrap();
+    let mut d = RadiusDeviation::new().unwrap();
+    let (mut door_at_stop, mut changed_until_s) = (false, f64::NEG_INFINITY);
+    let mut ctx = VehicleContext::default();
+    while let Some(tick) = sim.next_tick().unwrap() {
+        let s = &tick.sample;
+        let speed = s.wheel_speed_radps.fl.get().unwrap_or(0.0) * 0.3;
+        let moving = speed > 1.0;
+        if !moving && s.door_open.get() == Some(true) {
+            door_at_stop = true;
+        } else if moving && door_at_stop {
+            door_at_stop = false;
+            changed_until_s = s.time_s + 600.0;
+        }
+        ctx.load_changed = s.time_s < changed_until_s;
+        let _ = d.update(s, &ctx);
+    }
+    d
+}
+
+/// A braked trailer of 1100 kg (three quarters of the default car's mass) hitched at a stop:
+/// the front-drive car's driven wheels slip more at every tractive acceleration, which reads
+/// as both fronts shrinking. The detector sees the slip slope grow and tells the load rule
+/// that a load could explain the front wheels' decrease; on the same drive without the
+/// trailer it sees nothing pulled, nor when both fronts lose a quarter of their air instead
+/// (a deflation shrinks the radii; it does not steepen the slip slope).
+#[test]
+fn a_pulled_trailer_is_told_from_the_slip_slope() {
+    use itpms_core::Detector;
+    for (trailer, deflated) in [(false, false), (true, false), (false, true)] {
+        let mut cfg = SimConfig::new(Cycle::Fmvss138, 4200.0, 1_900_044);
+        if trailer {
+            cfg.faults.push("trailer:+1100kg@1800s".parse().unwrap());
+        }
+        if deflated {
+            cfg.faults
+                .push("puncture:fl+fr:-25%@1800s/60s".parse().unwrap());
+        }
+        let d = drive_with_load_events(cfg);
+        let explained = d
+            .load_explained()
+            .expect("learned, with a load-change event");
+        println!(
+            "trailer {trailer}, fronts -25 % {deflated}: towing {}, explained {explained:?}, radii {:?}",
+            d.towing(),
+            d.radius_change()
+        );
+        assert_eq!(d.towing(), trailer);
+        if trailer {
+            assert!(explained.contains(Wheel::FL) && explained.contains(Wheel::FR));
+        }
+        if deflated {
+            assert!(!explained.contains(Wheel::FL) && !explained.contains(Wheel::FR));
+        }
+    }
+}
+
 /// A yaw-rate sensor whose offset moves by 0.01 rad/s between the drive the tyres were
 /// learned in and the next (3 sd of a usual sensor's spread; added to the simulator's own
 /// offset of each drive) would read as a left-right radius difference of `track * 0.01 / v`,
