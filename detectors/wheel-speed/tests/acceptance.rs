@@ -240,7 +240,7 @@ fn curves_sharper_than_the_learning_saw_are_not_a_deflation() {
 /// (a door opened at a standstill, held for 600 s after moving off).
 #[test]
 fn a_load_step_is_explained_and_a_later_deflation_is_not() {
-    use itpms_core::{Detector, VehicleContext};
+    use itpms_core::Detector;
     for (puncture, rl_explained) in [(false, true), (true, false)] {
         let mut cfg = SimConfig::new(Cycle::Regulation, 4800.0, 7);
         cfg.faults.push("load:+300kg:rear@1200s".parse().unwrap());
@@ -248,23 +248,7 @@ fn a_load_step_is_explained_and_a_later_deflation_is_not() {
             cfg.faults
                 .push("puncture:rl:-25%@3000s/60s".parse().unwrap());
         }
-        let mut sim = itpms_sim::Simulator::new(cfg).unwrap();
-        let mut d = RadiusDeviation::new().unwrap();
-        let (mut door_at_stop, mut changed_until_s) = (false, f64::NEG_INFINITY);
-        let mut ctx = VehicleContext::default();
-        while let Some(tick) = sim.next_tick().unwrap() {
-            let s = &tick.sample;
-            let speed = s.wheel_speed_radps.fl.get().unwrap_or(0.0) * 0.3;
-            let moving = speed > 1.0;
-            if !moving && s.door_open.get() == Some(true) {
-                door_at_stop = true;
-            } else if moving && door_at_stop {
-                door_at_stop = false;
-                changed_until_s = s.time_s + 600.0;
-            }
-            ctx.load_changed = s.time_s < changed_until_s;
-            let _ = d.update(s, &ctx);
-        }
+        let d = drive_with_load_events(cfg);
         let rear = d.radius_change();
         let explained = d
             .load_explained()
