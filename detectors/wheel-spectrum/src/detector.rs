@@ -375,10 +375,12 @@ fn agrees_with_the_others(
                 n += 1;
             }
         }
-        let others = others.get_mut(..n).filter(|o| !o.is_empty())?;
+        if n == 0 {
+            return None;
+        }
+        let others = others.get_mut(..n)?;
         others.sort_unstable_by(f64::total_cmp);
-        let (lo, hi) = (others.get(n.saturating_sub(1) / 2)?, others.get(n / 2)?);
-        Some(0.5 * (lo + hi))
+        Some(0.5 * (others.get((n - 1) / 2)? + others.get(n / 2)?))
     };
     match median_of_others(estimates).or_else(|| median_of_others(references)) {
         Some(m) => libm::fabs(f - m) <= agreement_hz,

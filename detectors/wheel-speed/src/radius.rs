@@ -147,8 +147,9 @@ pub struct RadiusParams {
     /// dry-road slip slope (0.5). A trailer pulled, or a heavy load, needs traction the road
     /// load does not hold: the driven wheels slip more at every tractive acceleration (their
     /// slope grew by 0.85 of the dry one behind a 1080 kg trailer on a 1442 kg saloon of the
-    /// fleet), which reads as a deflation of both. On the fleet's tuning half without one the
-    /// smoothed growth stayed within 0.3 of the dry slope; a deflation does not steepen it.
+    /// fleet), which reads as a deflation of both. On the first 26 runs of the fleet soak
+    /// (both halves, every sensor set; none pulling anything) the smoothed growth stayed
+    /// within 0.3 of the dry slope; a deflation does not steepen it.
     pub towing_slope_share: f64,
     /// Length of the evidence blocks, s of valid driving.
     pub block_s: f64,
@@ -595,8 +596,8 @@ impl Detector for RadiusDeviation {
         // While something is pulled, the driven wheels' traction slip may be all their
         // decrease is.
         let driven = match car.geometry.driven {
-            DrivenAxle::Front if self.towing => WheelSet::of(&[Wheel::FL, Wheel::FR]),
-            DrivenAxle::Rear if self.towing => WheelSet::of(&[Wheel::RL, Wheel::RR]),
+            DrivenAxle::Front if self.towing => WheelSet::axle(Axle::Front),
+            DrivenAxle::Rear if self.towing => WheelSet::axle(Axle::Rear),
             _ => WheelSet::EMPTY,
         };
         explained.map(|x| x.union(driven))
