@@ -16,7 +16,11 @@
 //! later (the smoothed radii have then followed a step to within 5 %; with GPS the slower
 //! average of the absolute radius sets the time: read earlier, a load on all four was seen
 //! at 70 % and its rest read as a deflation); what changes later in the drive is not a
-//! load's. An event before the last one settled is merged into it. A step
+//! load's, but for [`STEP_READ_MARGIN`] of the step read: the latest step explains that
+//! much more, and a step is counted at the radius change over its whole drive within that
+//! share of the step read (a heavy load goes on moving the radii after the read: the GPS
+//! average's last few percent, the axle contrast of a heavier driven axle). An event
+//! before the last one settled is merged into it. A step
 //! smaller than [`STEP_SHARE`] of the wheel's tolerated band is taken as the estimate's own
 //! wander from drive to drive (the accelerometer's offset, the road's grade) and not counted,
 //! unless it is one of several stops of an outing (events less than [`OUTING_S`] apart):
@@ -49,6 +53,16 @@ pub const OUTING_S: f64 = 3600.0;
 
 /// Events over which a counted load fades by `1/e` (see the module documentation).
 pub const LOAD_MEMORY_EVENTS: f64 = 10.0;
+
+/// Share of a read step by which the radius may still move with the load after the step is
+/// read (see the module documentation): the latest step explains up to this much more, and
+/// a step is counted at the radius change over its whole drive, within this share of the
+/// step read. 0.25: chosen on the fleet soak's tuning half, where a 655 kg overload on a
+/// rear-drive sports car on run-flat tyres (vehicle 24, seed 1900303) went on shrinking
+/// the rear radii after the read, by 0.10-0.12 % beyond the 0.38-0.39 % read (27-32 %): the
+/// GPS average had followed the common part to 94 %, the axle contrast moved with the
+/// heavier driven axle, and on run-flat tyres the rest passed the level.
+pub const STEP_READ_MARGIN: f64 = 0.25;
 
 /// Number of `f64` in [`LoadSteps::parts`].
 pub const LOAD_STEPS_PARTS: usize = 16;
@@ -133,7 +147,15 @@ impl LoadSteps {
                 }
                 self.load_decrease[w] *= fade;
                 if counted {
-                    self.load_decrease[w] += step;
+                    // What the radius did over the whole drive, as long as it stays near
+                    // the step read (a deflation later in the drive is not the load's).
+                    let margin = STEP_READ_MARGIN * libm::fabs(step);
+                    let whole = self.stop_radius[w] - now[w];
+                    self.load_decrease[w] += if whole.is_finite() {
+                        whole.clamp(step - margin, step + margin)
+                    } else {
+                        step
+                    };
                 }
                 self.load_decrease[w] = self.load_decrease[w].clamp(0.0, (-now[w]).max(0.0));
                 self.stop_radius[w] = now[w];
@@ -181,7 +203,7 @@ impl LoadSteps {
                 .filter(|&w| {
                     let step = self.step[w];
                     let latest = if self.outing || libm::fabs(step) >= STEP_SHARE * tolerance[w] {
-                        step
+                        step + STEP_READ_MARGIN * libm::fabs(step)
                     } else {
                         0.0
                     };
@@ -356,6 +378,36 @@ mod tests {
         car.radii = rear(0.004);
         let front = WheelSet::axle(itpms_core::Axle::Front);
         assert_eq!(car.explained(), Some(front));
+    }
+
+    #[test]
+    fn a_heavy_load_may_go_on_moving_the_radii_after_its_step_is_read() {
+        // 0.4 % read at the settle time, then the rear radii go on shrinking within the
+        // drive, to 0.45, 0.58 or 0.65 %. With the level set low (a run-flat tyre's: 0.12 %),
+        // 0.58 % is 0.18 % beyond the read step and would pass it: within the margin (0.4 %
+        // + 25 % = 0.5 %) it is the load's; 0.65 % is 0.15 % beyond the margin and is not.
+        for (then, explained, counted) in [
+            (0.0045, WheelSet::ALL, 0.0045),
+            (0.0058, WheelSet::ALL, 0.005),
+            (0.0065, WheelSet::axle(itpms_core::Axle::Front), 0.005),
+        ] {
+            let mut car = Car::new();
+            car.drive(rear(0.0), 400);
+            car.drive(rear(0.004), 400);
+            let level = PerWheel::splat(0.0012);
+            car.radii = rear(then);
+            car.steps.block(600.0, car.radii, SMOOTHING_S);
+            assert_eq!(
+                car.steps.explained(car.radii, tol(), level),
+                Some(explained),
+                "rear at {then}"
+            );
+            // At the next stop the load is counted at its whole drive's change, within the
+            // margin of the read step.
+            car.drive(rear(then), 0);
+            let l = car.steps.load_decrease().rl;
+            assert!((l - counted).abs() < 1e-12, "rear at {then}: counted {l}");
+        }
     }
 
     #[test]
