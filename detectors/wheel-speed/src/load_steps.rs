@@ -64,6 +64,11 @@ pub const LOAD_MEMORY_EVENTS: f64 = 10.0;
 /// heavier driven axle, and on run-flat tyres the rest passed the level.
 pub const STEP_READ_MARGIN: f64 = 0.25;
 
+/// How far the radius may still move with a load after its step `step` was read.
+fn read_margin(step: f64) -> f64 {
+    STEP_READ_MARGIN * libm::fabs(step)
+}
+
 /// Number of `f64` in [`LoadSteps::parts`].
 pub const LOAD_STEPS_PARTS: usize = 16;
 
@@ -149,7 +154,7 @@ impl LoadSteps {
                 if counted {
                     // What the radius did over the whole drive, as long as it stays near
                     // the step read (a deflation later in the drive is not the load's).
-                    let margin = STEP_READ_MARGIN * libm::fabs(step);
+                    let margin = read_margin(step);
                     let whole = self.stop_radius[w] - now[w];
                     self.load_decrease[w] += if whole.is_finite() {
                         whole.clamp(step - margin, step + margin)
@@ -203,7 +208,7 @@ impl LoadSteps {
                 .filter(|&w| {
                     let step = self.step[w];
                     let latest = if self.outing || libm::fabs(step) >= STEP_SHARE * tolerance[w] {
-                        step + STEP_READ_MARGIN * libm::fabs(step)
+                        step + read_margin(step)
                     } else {
                         0.0
                     };
