@@ -12,6 +12,8 @@ use itpms_core::{
 use serde::{Deserialize, Serialize};
 
 use itpms_core::dsp::{Biquad, Decimator, GoertzelBank};
+
+use crate::speed_slope::SpeedSlope;
 use itpms_core::model::{WARM_UP_PARTS, WarmTyres};
 
 /// The largest deflation evidence the wheel spectrum gave on a tyre without a fault while a
@@ -79,6 +81,21 @@ pub struct SpectrumParams {
     /// estimate scattered by 1.0 Hz on the default car, over +-4 Hz by 0.7 Hz, over +-6 Hz
     /// by 0.75 Hz; chosen on the default car and the fleet's tuning half, docs/validation.md).
     pub peak_fit_half_width_hz: f64,
+    /// The prior of the car's speed dependence of the resonance peak, Hz per m/s (0.034: the
+    /// median car of the fleet's tuning half, whose cars range over 0.018-0.073; the test
+    /// half's over 0.017-0.068, median 0.032). See `speed_slope_windows`.
+    pub speed_slope_prior_hz_per_mps: f64,
+    /// How much the prior slope weighs, as a sum of squared speed deviations over windows,
+    /// (m/s)^2 (2000: about 30 windows spread by 8 m/s).
+    pub speed_slope_prior_weight: f64,
+    /// Windows after a reset from which the car's speed dependence of the peak is learned
+    /// (240: two hours in the zone), common to the four wheels; each estimate is then taken
+    /// to the mean speed of its reference's windows before it is compared with it (the peak
+    /// rose by 0.017-0.073 Hz per m/s over the fleet, and a reference learned on the
+    /// motorway read a town drive as the drop designed for). Learned while the tyres are as
+    /// set, then kept: learned on, a loss of all four met at another speed would be taken
+    /// for speed.
+    pub speed_slope_windows: u32,
     /// An estimate is learned into a wheel's reference only if it lies within this of the
     /// other wheels' (their median, in the same window; where no other wheel has one, their
     /// monitored references), Hz (5): a lightly excited wheel's spectrum on a smooth road
@@ -140,6 +157,9 @@ impl Default for SpectrumParams {
             learn_windows: 20,
             monitor_windows: 10,
             peak_fit_half_width_hz: 4.0,
+            speed_slope_prior_hz_per_mps: 0.034,
+            speed_slope_prior_weight: 2000.0,
+            speed_slope_windows: 240,
             learn_agreement_hz: 5.0,
             min_prominence: 2.0,
             mask_half_width_hz: 1.0,
@@ -249,6 +269,18 @@ impl SpectrumParams {
             2.0 * self.bin_hz,
             f64::from(self.bins) * self.bin_hz,
         )?;
+        Error::check_range(
+            "speed_slope_prior_hz_per_mps",
+            self.speed_slope_prior_hz_per_mps,
+            0.0,
+            0.1,
+        )?;
+        Error::check_range(
+            "speed_slope_prior_weight",
+            self.speed_slope_prior_weight,
+            0.0,
+            1e9,
+        )?;
         Error::check_positive("learn_agreement_hz", self.learn_agreement_hz)?;
         Error::check_positive("min_prominence", self.min_prominence)?;
         Error::check_positive("spurious_shifts", self.spurious_shifts)?;
@@ -289,6 +321,7 @@ impl SpectrumParams {
             scatter: PerWheel::splat(Scatter::default()),
             warm_up: car.warm_up,
             loss_level: PerWheel::splat(f64::NAN),
+            speed_slope: SpeedSlope::default(),
         })
     }
 }
@@ -394,6 +427,9 @@ struct Learned {
     n: u32,
     mean: f64,
     m2: f64,
+    /// Sum of the speeds of the windows learned, m/s (NaN in a reference restored from a
+    /// state of before it was kept).
+    speed_sum: f64,
     /// Estimates left out as outliers since the reference began.
     rejected: u32,
 }
@@ -403,23 +439,33 @@ impl Learned {
     /// that more estimates disagree with than agree began on a spurious peak (the first
     /// estimate has nothing to be checked against): it starts again from `x` if
     /// `may_restart` (before the wheel is monitored).
-    fn learn(&mut self, x: f64, outlier_hz: f64, may_restart: bool) {
+    fn learn(&mut self, x: f64, speed_mps: f64, outlier_hz: f64, may_restart: bool) {
         if self.n >= 1 && libm::fabs(x - self.mean) > outlier_hz {
             self.rejected += 1;
             if may_restart && self.rejected > self.n {
                 *self = Learned::default();
-                self.add(x);
+                self.add(x, speed_mps);
             }
         } else {
-            self.add(x);
+            self.add(x, speed_mps);
         }
     }
 
-    fn add(&mut self, x: f64) {
+    fn add(&mut self, x: f64, speed_mps: f64) {
         self.n += 1;
+        self.speed_sum += speed_mps;
         let d = x - self.mean;
         self.mean += d / f64::from(self.n);
         self.m2 += d * (x - self.mean);
+    }
+
+    /// The mean speed of the windows learned, m/s (NaN before the first or where unknown).
+    fn mean_speed(&self) -> f64 {
+        if self.n == 0 {
+            f64::NAN
+        } else {
+            self.speed_sum / f64::from(self.n)
+        }
     }
 
     fn sd(&self) -> f64 {
@@ -455,12 +501,51 @@ pub struct WheelSpectrum {
     /// Per wheel, the smoothed loss its monitored estimates give (share of pressure; NaN
     /// before the first).
     loss_level: PerWheel<f64>,
+    /// The car's speed dependence of the peak, learned after a reset.
+    speed_slope: SpeedSlope,
 }
 
 impl WheelSpectrum {
     /// The detector with default parameters.
     pub fn new() -> Result<Self, Error> {
         SpectrumParams::default().build()
+    }
+
+    /// Learns one window into the car's speed dependence of the peak: the median over the
+    /// wheels of the estimates' offsets from their references (of at least three windows;
+    /// spurious peaks left out, as `slope` reads them), against the mean of the speeds'
+    /// offsets from the references' (at least two wheels).
+    fn learn_speed_slope(
+        &mut self,
+        estimates: &PerWheel<Option<f64>>,
+        band: usize,
+        speed_mps: f64,
+        slope: f64,
+    ) {
+        let spurious_hz = self.params.spurious_shifts * self.car.shift_hz;
+        let (mut ys, mut n, mut x_sum) = ([0.0; 4], 0, 0.0);
+        for w in Wheel::ALL {
+            let (Some(f), Some(l)) = (estimates[w], self.learned[w].get(band)) else {
+                continue;
+            };
+            let (x, y) = (speed_mps - l.mean_speed(), f - l.mean);
+            if l.n < 3 || !x.is_finite() || libm::fabs(y - slope * x) > spurious_hz {
+                continue;
+            }
+            if let Some(slot) = ys.get_mut(n) {
+                *slot = y;
+                n += 1;
+                x_sum += x;
+            }
+        }
+        let Some(ys) = ys.get_mut(..n).filter(|_| n >= 2) else {
+            return;
+        };
+        ys.sort_unstable_by(f64::total_cmp);
+        let (lo, hi) = ((n - 1) / 2, n / 2);
+        if let (Some(a), Some(b)) = (ys.get(lo), ys.get(hi)) {
+            self.speed_slope.add(x_sum / n as f64, 0.5 * (a + b));
+        }
     }
 
     /// Whether every wheel has a learned reference in at least one speed band.
@@ -477,14 +562,32 @@ impl WheelSpectrum {
             .any(|(_, bands)| bands.iter().any(|l| l.n >= self.params.monitor_windows))
     }
 
-    /// The learned reference resonance of each wheel in the speed band holding `speed_mps`,
-    /// Hz (NaN before any estimate there).
+    /// The learned reference resonance peak of each wheel at `speed_mps`, Hz: the mean of
+    /// the estimates learned, moved by the car's speed dependence from their mean speed (NaN
+    /// before any estimate).
     pub fn reference_hz(&self, speed_mps: f64) -> PerWheel<f64> {
         let band = band_of(speed_mps);
+        let slope = self.speed_slope_hz_per_mps();
         self.learned.map(|bands| match bands.get(band) {
-            Some(l) if l.n > 0 => l.mean,
+            Some(l) if l.n > 0 => {
+                let dv = speed_mps - l.mean_speed();
+                if dv.is_finite() {
+                    l.mean + slope * dv
+                } else {
+                    l.mean
+                }
+            }
             _ => f64::NAN,
         })
+    }
+
+    /// The car's speed dependence of the resonance peak as learned so far (the prior before
+    /// any window), Hz per m/s.
+    pub fn speed_slope_hz_per_mps(&self) -> f64 {
+        self.speed_slope.slope(
+            self.params.speed_slope_prior_hz_per_mps,
+            self.params.speed_slope_prior_weight,
+        )
     }
 
     /// Estimates learned into each wheel's reference so far.
@@ -532,7 +635,9 @@ impl Detector for WheelSpectrum {
     /// `peak_fit_half_width_hz` instead of three bins kept it as well: the layout is the same,
     /// and its estimates sit 0.2-0.5 Hz above the three bins' on the cars measured, so a
     /// reference learned before reads the tyre that much fuller, never emptier, until the
-    /// next reset.
+    /// next reset. The references' mean speeds and the car's speed dependence are appended
+    /// to the state: one stored before restores with its references' speeds unknown, so
+    /// that no estimate is moved for speed until the next reset (as before).
     fn version(&self) -> u32 {
         2
     }
@@ -636,7 +741,8 @@ impl Detector for WheelSpectrum {
         }
         let (sum, n) = self.window_speed;
         self.window_speed = (0.0, 0);
-        let band = band_of(sum / f64::from(n.max(1)));
+        let window_speed_mps = sum / f64::from(n.max(1));
+        let band = band_of(window_speed_mps);
         let warm = self.warm_up.pressure_change(sample);
         let forgiven = p
             .common_loss
@@ -660,25 +766,36 @@ impl Detector for WheelSpectrum {
             Some(l) if l.n >= p.monitor_windows => Some(l.mean),
             _ => None,
         });
+        // The car's speed dependence of the peak: each estimate is taken to the mean speed
+        // of its reference's windows.
+        let slope = self.speed_slope_hz_per_mps();
+        let at_reference_speed = |f: f64, l: &Learned| {
+            let dv = window_speed_mps - l.mean_speed();
+            if dv.is_finite() { f - slope * dv } else { f }
+        };
+        if self.speed_slope.windows < p.speed_slope_windows {
+            self.learn_speed_slope(&estimates, band, window_speed_mps, slope);
+        }
         let mut e = Evidence::available(1.0);
         for w in Wheel::ALL {
-            let Some(f) = estimates[w] else {
+            let Some(raw) = estimates[w] else {
                 continue;
             };
-            self.last_estimate[w] = f;
+            self.last_estimate[w] = raw;
             let learnable =
-                agrees_with_the_others(w, f, &estimates, &references, p.learn_agreement_hz);
+                agrees_with_the_others(w, raw, &estimates, &references, p.learn_agreement_hz);
             let Some(reference) = self.learned[w].get_mut(band) else {
                 continue;
             };
             if reference.n < p.monitor_windows {
                 if learnable {
-                    reference.learn(f, p.outlier_hz, true);
+                    reference.learn(raw, window_speed_mps, p.outlier_hz, true);
                 }
                 continue;
             }
             let still_learning = reference.n < p.learn_windows;
             let reference = *reference;
+            let f = at_reference_speed(raw, &reference);
             let sigma = reference.sd().max(p.sigma_floor_hz);
             // A peak further from the reference than a deflation moves it is a spurious one
             // (a lightly excited wheel's spectrum on a smooth road peaks at the band's edges
@@ -719,7 +836,7 @@ impl Detector for WheelSpectrum {
                 && learnable
                 && let Some(r) = self.learned[w].get_mut(band)
             {
-                r.learn(f, p.outlier_hz, false);
+                r.learn(raw, window_speed_mps, p.outlier_hz, false);
             }
             e.add(
                 w,
@@ -786,6 +903,12 @@ impl Detector for WheelSpectrum {
         }
         w.f64s(&self.warm_up.parts());
         w.f64s(&self.loss_level.into_array());
+        for (_, bands) in self.learned.iter() {
+            for l in bands {
+                w.f64(l.speed_sum);
+            }
+        }
+        w.f64s(&self.speed_slope.parts());
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -805,6 +928,7 @@ impl Detector for WheelSpectrum {
                     n: n as u32,
                     mean,
                     m2,
+                    speed_sum: f64::NAN,
                     rejected: 0,
                 };
             }
@@ -870,6 +994,23 @@ impl Detector for WheelSpectrum {
                 });
             }
         }
+        // The references' speeds and the car's speed dependence (absent from a state of
+        // before they were kept: the references' speeds unknown, so no estimate is moved,
+        // and the dependence learned afresh).
+        let mut speed_slope = SpeedSlope::default();
+        if !r.is_empty() {
+            for w in Wheel::ALL {
+                for slot in learned[w].iter_mut() {
+                    slot.speed_sum = r.f64()?;
+                }
+            }
+            let mut parts = [0.0; 5];
+            r.f64s(&mut parts)?;
+            speed_slope = SpeedSlope::from_parts(parts).ok_or_else(|| Error::Snapshot {
+                detector: "wheel-spectrum".into(),
+                reason: "the speed dependence holds an invalid value".into(),
+            })?;
+        }
         r.finish()?;
         if !(rate.is_finite() && rate > 0.0 && speed_sum.is_finite()) {
             return Err(Error::Snapshot {
@@ -901,6 +1042,7 @@ impl Detector for WheelSpectrum {
         next.scatter = scatter;
         next.warm_up = warm_up;
         next.loss_level = PerWheel::from_array(loss_level);
+        next.speed_slope = speed_slope;
         next.clock.resume_at(clock_last_s);
         *self = next;
         Ok(())
@@ -910,6 +1052,7 @@ impl Detector for WheelSpectrum {
 #[cfg(test)]
 mod tests {
     use super::{Learned, agrees_with_the_others};
+
     use alloc::vec;
     use alloc::vec::Vec;
     use itpms_core::{PerWheel, Wheel};
@@ -949,7 +1092,7 @@ mod tests {
     fn learned(estimates: &[f64]) -> Learned {
         let mut l = Learned::default();
         for &x in estimates {
-            l.learn(x, 3.0, true);
+            l.learn(x, 20.0, 3.0, true);
         }
         l
     }

@@ -64,6 +64,125 @@ fn no_false_detection_in_50_fault_free_hours() {
     assert!(alarms.is_empty());
 }
 
+/// A healthy tyre's loss as the detector reads it, by speed: the median of the monitored
+/// windows' loss estimates (%, positive a loss) per 20 km/h band over two 4 h mixed drives
+/// (seeds 6100-6101), without the speed dependence (the detector before it landed) and with
+/// it, on the default car and two fleet variants (17, test half, the steepest of its half at
+/// 0.068 Hz per m/s; 30, tuning half, 0.025, near the flat end at 0.017; both with the 1 kHz
+/// signal). The spread of the medians over the bands (of
+/// at least 100 windows, four bands or more) is asserted below 3 points with it (the designed
+/// loss is 20 points): 1.8, 2.0 and 1.0; without it 6.8, 11.1 and 4.1.
+#[test]
+#[ignore]
+fn a_healthy_tyre_reads_alike_at_every_speed() {
+    use itpms_core::Hypothesis;
+    let fleet = itpms_sim::fleet::Fleet::standard();
+    let cars = [
+        ("default car", itpms_core::VehicleDescription::default()),
+        ("variant 17", fleet.variant(17).unwrap().vehicle),
+        ("variant 30", fleet.variant(30).unwrap().vehicle),
+    ];
+    let without = SpectrumParams {
+        speed_slope_prior_hz_per_mps: 0.0,
+        speed_slope_windows: 0,
+        ..SpectrumParams::default()
+    };
+    let cases: Vec<(usize, bool, SimConfig)> = (0..cars.len())
+        .flat_map(|car| {
+            [false, true].into_iter().flat_map(move |with| {
+                (0..2).map(move |s| {
+                    (
+                        car,
+                        with,
+                        SimConfig::new(Cycle::Mixed, 4.0 * 3600.0, 6100 + s),
+                    )
+                })
+            })
+        })
+        .map(|(car, with, mut c)| {
+            c.vehicle = cars[car].1.clone();
+            // The ABS ECU's 1 kHz signal, which a variant's sensor set may not pass on.
+            c.vehicle.sensors.high_rate_wheel_speed_hz = 1000.0;
+            (car, with, c)
+        })
+        .collect();
+    let out = par_map(&cases, |(_, with, c)| {
+        let params = if *with {
+            SpectrumParams::default()
+        } else {
+            without
+        };
+        let mut d = params.build_for(&c.vehicle).unwrap();
+        let mut sim = itpms_sim::Simulator::new(c.clone()).unwrap();
+        let radius = c.vehicle.nominal_rolling_radius_m();
+        let ctx = VehicleContext::default();
+        let mut losses = Vec::new();
+        while let Some(t) = sim.next_tick().unwrap() {
+            let e = d.update(&t.sample, &ctx);
+            let kmh = t.sample.wheel_speed_radps[Wheel::FL]
+                .finite()
+                .unwrap_or(0.0)
+                * radius
+                * 3.6;
+            for (_, m) in e.magnitude.iter() {
+                if let Some(m) = m[Hypothesis::Deflation] {
+                    losses.push((kmh, -100.0 * m.relative_change));
+                }
+            }
+        }
+        (losses, d.speed_slope_hz_per_mps())
+    });
+    for (car, (name, _)) in cars.iter().enumerate() {
+        for with in [false, true] {
+            let mut bands = vec![Vec::new(); 7];
+            let mut slopes = Vec::new();
+            for ((c, w, _), (losses, slope)) in cases.iter().zip(&out) {
+                if *c != car || *w != with {
+                    continue;
+                }
+                slopes.push(format!("{slope:.3}"));
+                for &(kmh, loss) in losses {
+                    if let Some(b) = bands.get_mut((kmh / 20.0) as usize) {
+                        b.push(loss);
+                    }
+                }
+            }
+            let medians: Vec<(usize, f64)> = bands
+                .iter_mut()
+                .enumerate()
+                .filter(|(_, b)| b.len() >= 100)
+                .map(|(i, b)| {
+                    b.sort_by(f64::total_cmp);
+                    (i * 20, b[b.len() / 2])
+                })
+                .collect();
+            let lo = medians.iter().map(|m| m.1).fold(f64::INFINITY, f64::min);
+            let hi = medians
+                .iter()
+                .map(|m| m.1)
+                .fold(f64::NEG_INFINITY, f64::max);
+            let table: Vec<String> = medians
+                .iter()
+                .map(|(k, m)| format!("{k}-{}: {m:+.1}", k + 20))
+                .collect();
+            println!(
+                "{name}, {}: median loss read by km/h {}; spread {:.1} points; slopes learned {slopes:?} Hz per m/s",
+                if with {
+                    "with the speed dependence"
+                } else {
+                    "without"
+                },
+                table.join(", "),
+                hi - lo
+            );
+            assert!(medians.len() >= 4, "{name}: {} speed bands", medians.len());
+            if with {
+                assert!(hi - lo < 3.0, "{name}: spread {:.1}", hi - lo);
+            }
+        }
+    }
+}
+
 #[test]
 fn bad_input_is_unavailable_with_a_reason() {
     let ctx = VehicleContext::default();
@@ -180,12 +299,14 @@ mod random_input {
     }
 }
 
-/// The high-rate wheel speed of four wheels rolling at 25 m/s whose torsional resonance is
-/// at `resonance_hz`: white noise through a lightly damped resonator, sampled at 1 kHz.
+/// The high-rate wheel speed of four wheels rolling at 25 m/s (or `omega_radps`) whose
+/// torsional resonance is at `resonance_hz`: white noise through a lightly damped resonator,
+/// sampled at 1 kHz.
 struct Resonant {
     state: [[f64; 2]; 4],
     rng: u64,
     time_s: f64,
+    omega_radps: f64,
 }
 
 impl Resonant {
@@ -198,6 +319,7 @@ impl Resonant {
             state: [[0.0; 2]; 4],
             rng: 0x9e37_79b9_7f4a_7c15,
             time_s: 0.0,
+            omega_radps: Self::OMEGA_RADPS,
         }
     }
 
@@ -236,7 +358,7 @@ impl Resonant {
                     let [y1, y2] = self.state[wheel];
                     let y = a1 * y1 + a2 * y2 + e;
                     self.state[wheel] = [y, y1];
-                    *x = Self::OMEGA_RADPS + 0.01 * y + 0.002 * self.noise();
+                    *x = self.omega_radps + 0.01 * y + 0.002 * self.noise();
                 }
             }
             let blocks = values.each_ref().map(|v| Block {
@@ -247,7 +369,7 @@ impl Resonant {
             self.time_s += Self::TICK as f64 * dt;
             let sample = VehicleSample {
                 time_s: self.time_s,
-                wheel_speed_radps: PerWheel::splat(Signal::Valid(Self::OMEGA_RADPS)),
+                wheel_speed_radps: PerWheel::splat(Signal::Valid(self.omega_radps)),
                 wheel_speed_high_rate: PerWheel::from_array(blocks.map(Some)),
                 ..VehicleSample::default()
             };
@@ -258,6 +380,76 @@ impl Resonant {
         }
         largest
     }
+}
+
+/// The spectral peak of a car's road-excited mode rises with speed (0.017-0.073 Hz per m/s
+/// over the fleet). Here 0.06 Hz per m/s: learned at 33 m/s, the peak sits 1.1 Hz lower at
+/// 14 m/s, past the middle of the designed 1.5 Hz drop. Without the speed dependence the
+/// detector names a tyre within minutes in town; with it, learned from the windows
+/// after the reset, it names none. Once learned the dependence is kept, so a loss of all
+/// four met later at another speed is still found.
+#[test]
+fn a_reference_learned_on_the_motorway_is_not_taken_for_a_loss_in_town() {
+    let peak_hz = |speed_mps: f64| 45.0 + 0.06 * (speed_mps - 33.0);
+    let town = |d: &mut WheelSpectrum, bus: &mut Resonant, drop_hz: f64| {
+        bus.omega_radps = 14.0 / 0.3;
+        let mut t = 0.0;
+        while d.alarm().is_empty() && t < 3600.0 {
+            bus.drive(d, peak_hz(14.0) - drop_hz, 30.0);
+            t += 30.0;
+        }
+        t
+    };
+    let motorway = |params: SpectrumParams| {
+        let mut d = SpectrumParams {
+            common_loss: CommonLossBand::NONE,
+            ..params
+        }
+        .build()
+        .unwrap();
+        let mut bus = Resonant::new();
+        bus.omega_radps = 33.0 / 0.3;
+        bus.drive(&mut d, peak_hz(33.0), 1200.0);
+        assert!(d.learned(), "learned {:?}", d.learned_windows());
+        (d, bus)
+    };
+    let (mut without, mut bus) = motorway(SpectrumParams {
+        speed_slope_prior_hz_per_mps: 0.0,
+        speed_slope_windows: 0,
+        ..SpectrumParams::default()
+    });
+    let named_after_s = town(&mut without, &mut bus, 0.0);
+    println!(
+        "without the speed dependence: {} named after {named_after_s} s in town",
+        without.alarm()
+    );
+    assert!(!without.alarm().is_empty());
+
+    let learned_in = SpectrumParams {
+        speed_slope_windows: 80,
+        ..SpectrumParams::default()
+    };
+    let (mut with, mut bus) = motorway(learned_in);
+    let t = town(&mut with, &mut bus, 0.0);
+    let slope = with.speed_slope_hz_per_mps();
+    println!(
+        "with it: {} named after {t} s in town; slope learned {slope:.4} Hz per m/s",
+        with.alarm()
+    );
+    assert!(with.alarm().is_empty());
+    // Of the 80 windows about 40 at each speed, 19 m/s and 1.14 Hz apart: the line's sums
+    // are 20 * 19^2 = 7220 (m/s)^2 and 20 * 19 * 1.14 = 433 Hz m/s, and the prior (0.034
+    // Hz per m/s weighing 2000) shrinks the slope to (433 + 68) / (7220 + 2000) = 0.054.
+    assert!((slope - 0.0543).abs() < 0.004, "{slope}");
+    // Back on the motorway, then all four 2 Hz down (about 17 % of pressure) in town.
+    bus.omega_radps = 33.0 / 0.3;
+    bus.drive(&mut with, peak_hz(33.0), 600.0);
+    let found_after_s = town(&mut with, &mut bus, 2.0);
+    println!(
+        "all four 2 Hz down in town: {} named after {found_after_s} s",
+        with.alarm()
+    );
+    assert!(!with.alarm().is_empty() && found_after_s < 3600.0);
 }
 
 /// Learned on a 45 Hz resonance, the detector takes a peak 8 Hz lower (more than two and a
