@@ -70,7 +70,7 @@ impl SpeedSlope {
     /// From [`parts`](Self::parts); `None` if a value is not finite or the count is not one.
     pub(crate) fn from_parts(p: [f64; 5]) -> Option<Self> {
         let [n, sx, sy, sxx, sxy] = p;
-        let count_ok = n >= 0.0 && n <= f64::from(u32::MAX) && n.fract() == 0.0;
+        let count_ok = n >= 0.0 && n <= f64::from(u32::MAX) && libm::trunc(n) == n;
         (count_ok && p.iter().all(|v| v.is_finite()) && sxx >= 0.0).then_some(SpeedSlope {
             windows: n as u32,
             sx,
