@@ -468,6 +468,13 @@ impl Learned {
         }
     }
 
+    /// How much higher the peak sits at `speed_mps` than at the reference's mean speed for a
+    /// car's `slope` (Hz per m/s), Hz (0 where the reference's speed is unknown).
+    fn speed_offset_hz(&self, slope: f64, speed_mps: f64) -> f64 {
+        let dv = speed_mps - self.mean_speed();
+        if dv.is_finite() { slope * dv } else { 0.0 }
+    }
+
     fn sd(&self) -> f64 {
         if self.n < 2 {
             0.0
@@ -569,14 +576,7 @@ impl WheelSpectrum {
         let band = band_of(speed_mps);
         let slope = self.speed_slope_hz_per_mps();
         self.learned.map(|bands| match bands.get(band) {
-            Some(l) if l.n > 0 => {
-                let dv = speed_mps - l.mean_speed();
-                if dv.is_finite() {
-                    l.mean + slope * dv
-                } else {
-                    l.mean
-                }
-            }
+            Some(l) if l.n > 0 => l.mean + l.speed_offset_hz(slope, speed_mps),
             _ => f64::NAN,
         })
     }
@@ -769,10 +769,6 @@ impl Detector for WheelSpectrum {
         // The car's speed dependence of the peak: each estimate is taken to the mean speed
         // of its reference's windows.
         let slope = self.speed_slope_hz_per_mps();
-        let at_reference_speed = |f: f64, l: &Learned| {
-            let dv = window_speed_mps - l.mean_speed();
-            if dv.is_finite() { f - slope * dv } else { f }
-        };
         if self.speed_slope.windows < p.speed_slope_windows {
             self.learn_speed_slope(&estimates, band, window_speed_mps, slope);
         }
@@ -795,7 +791,7 @@ impl Detector for WheelSpectrum {
             }
             let still_learning = reference.n < p.learn_windows;
             let reference = *reference;
-            let f = at_reference_speed(raw, &reference);
+            let f = raw - reference.speed_offset_hz(slope, window_speed_mps);
             let sigma = reference.sd().max(p.sigma_floor_hz);
             // A peak further from the reference than a deflation moves it is a spurious one
             // (a lightly excited wheel's spectrum on a smooth road peaks at the band's edges
