@@ -26,6 +26,11 @@
 //!   both shrinks them): the load rule is told a load could explain the driven axle's
 //!   decrease ([`RadiusParams::towing_slope_share`]).
 //!
+//! Tread wear takes the driven axle's radii down together and slowly: the part of the axle
+//! contrast that both tyres of an axle share is followed at no more than the fastest wear
+//! rate per km driven ([`RadiusParams::wear_rate_per_km`]), so months of wear do not read
+//! as a loss of both driven tyres.
+//!
 //! Two sensor offsets of the drive are taken off: the longitudinal accelerometer's (in the
 //! tractive acceleration; [`AccelOffset`], the mean of `a_x - dv/dt` shrunk by the mean
 //! grade's spread), and the yaw-rate sensor's, measured while the car stands ([`YawOffset`]),
@@ -173,6 +178,15 @@ pub struct RadiusParams {
     pub gps_min_fixes: u64,
     /// CUSUM threshold of the detector's own decision.
     pub cusum_threshold: f64,
+    /// The fastest rate at which the tyres of one axle wear their rolling radius below the
+    /// other axle's, fraction of radius per km driven (5e-7: 0.05 % per 1000 km, about
+    /// 0.15 mm of tread per 1000 km more on one axle than on the other; a driven axle that
+    /// wears 8 mm in 30 000 km while the other wears half as fast is at 0.043 %). The
+    /// relative radii follow the part of the axle contrast that both tyres of an axle share
+    /// (what wear does; not what one tyre's loss does) at no more than this rate, so that a
+    /// year of wear is not taken for a loss of both driven tyres while a loss, which is
+    /// faster, still is (see [`RadiusDeviation::wear_shift`]). 0 follows nothing.
+    pub wear_rate_per_km: f64,
     /// The loss common to all four tyres that is not tested (the fullest tyre's, in the
     /// smoothed radii; seen only with GPS): the season's cold against the reset shrinks
     /// every radius, the loaded axle's more.
@@ -200,6 +214,7 @@ impl Default for RadiusParams {
             gps_smoothing_s: 300.0,
             gps_min_fixes: 600,
             cusum_threshold: 60.0,
+            wear_rate_per_km: 5e-7,
             common_loss: CommonLossBand::default(),
         }
     }
@@ -308,6 +323,7 @@ impl RadiusParams {
         Error::check_positive("sigma_floor", self.sigma_floor)?;
         Error::check_positive("smoothing_s", self.smoothing_s)?;
         Error::check_positive("gps_smoothing_s", self.gps_smoothing_s)?;
+        Error::check_range("wear_rate_per_km", self.wear_rate_per_km, 0.0, 1e-4)?;
         self.common_loss.check()?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
@@ -356,6 +372,7 @@ impl RadiusParams {
             load_steps: LoadSteps::default(),
             slope_growth: f64::NAN,
             towing: false,
+            wear_shift: 0.0,
         })
     }
 }
@@ -427,6 +444,9 @@ pub struct RadiusDeviation {
     /// Whether the slope grew past `towing_slope_share` since the last load-change event:
     /// something is pulled, and the driven axle's decrease may be its traction.
     towing: bool,
+    /// The axle contrast's change that the tyres' wear since the reset explains (see
+    /// [`RadiusParams::wear_rate_per_km`]), fraction of radius.
+    wear_shift: f64,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
@@ -544,6 +564,26 @@ impl RadiusDeviation {
         };
         if self.slope_growth > self.params.towing_slope_share {
             self.towing = true;
+        }
+    }
+
+    /// The axle contrast's change that the tyres' wear since the reset explains, as followed
+    /// so far (fraction of radius; negative: the front tyres' radii shrank more than the
+    /// rear ones'): wear takes both tyres of an axle down together, and does so slowly.
+    pub fn wear_shift(&self) -> f64 {
+        self.wear_shift
+    }
+
+    /// Follows the wear over `distance_m` of driving: the axle contrast of the smoothed radii
+    /// less what one tyre's change on either axle would make of it (a loss on one tyre moves
+    /// the axle contrast by half its side contrast; what both tyres of an axle share moves
+    /// the axle contrast alone), at no more than [`RadiusParams::wear_rate_per_km`].
+    fn follow_wear(&mut self, distance_m: f64) {
+        let s = self.smoothed;
+        let shared = (s.fl + s.fr) + 0.5 * (libm::fabs(s.fl - s.fr) - libm::fabs(s.rl - s.rr));
+        let allowed = self.params.wear_rate_per_km * (distance_m / 1000.0).max(0.0);
+        if shared.is_finite() && allowed.is_finite() {
+            self.wear_shift += shared.clamp(-allowed, allowed);
         }
     }
 
@@ -699,7 +739,7 @@ impl Detector for RadiusDeviation {
         // friction.
         if self.learned() {
             // Filtered over about 3 s, so that single rough ticks do not count.
-            let excess = axle - self.axle_baseline - self.slope_baseline * a_t;
+            let excess = axle - self.axle_baseline - self.wear_shift - self.slope_baseline * a_t;
             let since = (sample.time_s - self.excess_time_s).clamp(0.0, 0.5);
             self.excess_time_s = sample.time_s;
             self.slip_excess += (since / 3.0).min(1.0) * (excess - self.slip_excess);
@@ -797,7 +837,7 @@ impl Detector for RadiusDeviation {
         self.axle.update(&phi_axle, axle);
         let mut axle_residual = 0.0;
         if libm::fabs(a_t) <= p.axle_max_traction_mps2 {
-            axle_residual = axle - self.axle_baseline - self.slope_baseline * a_t;
+            axle_residual = axle - self.axle_baseline - self.wear_shift - self.slope_baseline * a_t;
             self.block_axle += axle_residual;
             self.block_axle_n += 1;
             self.block_traction2 += a_t * a_t;
@@ -854,6 +894,7 @@ impl Detector for RadiusDeviation {
         for w in Wheel::ALL {
             self.smoothed[w] += k * (block_mean[w] - self.smoothed[w]);
         }
+        self.follow_wear(elapsed * v);
         let offset = self.offset();
         // With GPS the common part follows the absolute radius's average, which is slower.
         let settle_s = if self.absolute() {
@@ -1006,7 +1047,8 @@ impl Detector for RadiusDeviation {
             .f64(self.learned_axle_baseline)
             .bool(self.anchoring)
             .f64(self.slope_growth)
-            .bool(self.towing);
+            .bool(self.towing)
+            .f64(self.wear_shift);
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -1138,8 +1180,14 @@ impl Detector for RadiusDeviation {
             next.slope_growth = r.f64()?;
             next.towing = r.bool()?;
         }
+        // The wear followed since the reset (absent from an older state: none yet).
+        next.wear_shift = 0.0;
+        if !r.is_empty() {
+            next.wear_shift = r.f64()?;
+        }
         r.finish()?;
         if !(next.learned_s.is_finite()
+            && next.wear_shift.is_finite()
             && next.gps_dev.is_finite()
             && next.axle_baseline.is_finite()
             && next.learned_axle_baseline.is_finite()
@@ -1196,5 +1244,60 @@ impl Detector for RadiusDeviation {
         }));
         *self = next;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn following(smoothed: PerWheel<f64>, km: f64) -> f64 {
+        let mut d = RadiusDeviation::new().unwrap_or_else(|e| panic!("{e}"));
+        d.smoothed = smoothed;
+        d.follow_wear(km * 1000.0);
+        d.wear_shift()
+    }
+
+    /// The relative radii of a change `dr` (fractions) on each wheel, as the smoothed
+    /// residuals hold them (the four sum to zero).
+    fn relative(dr: [f64; 4]) -> PerWheel<f64> {
+        let mean = dr.iter().sum::<f64>() / 4.0;
+        PerWheel::from_array(dr.map(|x| x - mean))
+    }
+
+    #[test]
+    fn wear_of_both_tyres_of_an_axle_is_followed_at_the_rate_bound() {
+        let rate = RadiusParams::default().wear_rate_per_km;
+        // Both fronts 0.2 % smaller: the axle contrast moves by -0.2 %.
+        let fronts = relative([-0.002, -0.002, 0.0, 0.0]);
+        // 100 km allow 100 * rate; 100 000 km more than the whole change.
+        assert!((following(fronts, 100.0) + 100.0 * rate).abs() < 1e-15);
+        assert!((following(fronts, 100_000.0) + 0.002).abs() < 1e-12);
+        // Both rears (a rear-driven car's wear) the other way.
+        let rears = relative([0.0, 0.0, -0.002, -0.002]);
+        assert!((following(rears, 100_000.0) - 0.002).abs() < 1e-12);
+    }
+
+    #[test]
+    fn one_tyres_loss_is_not_taken_for_wear() {
+        for w in 0..4 {
+            let mut dr = [0.0; 4];
+            dr[w] = -0.005;
+            let shift = following(relative(dr), 100_000.0);
+            assert!(shift.abs() < 1e-12, "wheel {w}: {shift}");
+        }
+        // Nor a diagonal or a side pair.
+        for dr in [[-0.005, 0.0, 0.0, -0.005], [-0.005, 0.0, -0.005, 0.0]] {
+            let shift = following(relative(dr), 100_000.0);
+            assert!(shift.abs() < 1e-12, "{dr:?}: {shift}");
+        }
+        // Wear under a loss of one tyre: the wear alone is followed.
+        let shift = following(relative([-0.007, -0.002, 0.0, 0.0]), 100_000.0);
+        assert!((shift + 0.002).abs() < 1e-12, "{shift}");
+        // A NaN distance follows nothing.
+        assert_eq!(
+            following(relative([-0.002, -0.002, 0.0, 0.0]), f64::NAN),
+            0.0
+        );
     }
 }
