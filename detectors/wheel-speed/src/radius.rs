@@ -29,7 +29,10 @@
 //! Tread wear takes the driven axle's radii down together and slowly: the part of the axle
 //! contrast that both tyres of an axle share is followed at no more than the fastest wear
 //! rate per km driven ([`RadiusParams::wear_rate_per_km`]), so months of wear do not read
-//! as a loss of both driven tyres.
+//! as a loss of both driven tyres. With GPS the wear of all four, which the absolute radius
+//! sees as a loss common to all four, is followed the same way
+//! ([`RadiusParams::common_wear_rate_per_km`]): a loss of all four slower than the wear is
+//! left to the wheel spectrum.
 //!
 //! Two sensor offsets of the drive are taken off: the longitudinal accelerometer's (in the
 //! tractive acceleration; [`AccelOffset`], the mean of `a_x - dv/dt` shrunk by the mean
@@ -112,6 +115,10 @@ const TRUSTED_LAT_MPS2: f64 = 2.0;
 /// 0.1 s at the usual 12 ms tick.
 const TICK_CORRELATION: f64 = 8.0;
 
+/// How much faster a driven axle's tyres wear than a non-driven axle's, at most (1.5-2x):
+/// on an all-wheel-drive car even the least-worn axle is driven.
+const DRIVEN_WEAR_FACTOR: f64 = 2.0;
+
 /// Parameters of [`RadiusDeviation`]: its own tuning. What depends on the car (the geometry,
 /// the road load, the dry-road slip slope, and on each axle the radius decrease of a tyre
 /// that lost `design_loss` of its air at its static load) is derived from the
@@ -187,6 +194,16 @@ pub struct RadiusParams {
     /// year of wear is not taken for a loss of both driven tyres while a loss, which is
     /// faster, still is (see [`RadiusDeviation::wear_shift`]). 0 follows nothing.
     pub wear_rate_per_km: f64,
+    /// The fastest rate at which the least-worn axle's tyres wear their rolling radius,
+    /// fraction of radius per km driven (4.5e-7: 1 mm of tread per 8000 km on a 280 mm
+    /// tyre, the fastest a non-driven axle wears; doubled on an all-wheel-drive car, whose
+    /// every axle is driven and wears up to twice as fast). With GPS the absolute radius
+    /// of the fullest tyre is followed at no more than this rate, as the wear of all four
+    /// (see [`RadiusDeviation::common_wear`]): the radius cannot tell that wear from a
+    /// slow loss of all four (both a few hundredths of a percent per 1000 km), so a loss
+    /// of all four slower than this is left to the wheel spectrum, while one faster (a
+    /// night's cold, a leak) still counts. 0 follows nothing.
+    pub common_wear_rate_per_km: f64,
     /// The loss common to all four tyres that is not tested (the fullest tyre's, in the
     /// smoothed radii; seen only with GPS): the season's cold against the reset shrinks
     /// every radius, the loaded axle's more.
@@ -215,6 +232,7 @@ impl Default for RadiusParams {
             gps_min_fixes: 600,
             cusum_threshold: 60.0,
             wear_rate_per_km: 5e-7,
+            common_wear_rate_per_km: 4.5e-7,
             common_loss: CommonLossBand::default(),
         }
     }
@@ -324,6 +342,12 @@ impl RadiusParams {
         Error::check_positive("smoothing_s", self.smoothing_s)?;
         Error::check_positive("gps_smoothing_s", self.gps_smoothing_s)?;
         Error::check_range("wear_rate_per_km", self.wear_rate_per_km, 0.0, 1e-4)?;
+        Error::check_range(
+            "common_wear_rate_per_km",
+            self.common_wear_rate_per_km,
+            0.0,
+            1e-4,
+        )?;
         self.common_loss.check()?;
         let cusum = Cusum::new(self.cusum_threshold)?;
         let side = Rls::new(SVector::zeros(), 1.0, 1.0)?;
@@ -373,6 +397,7 @@ impl RadiusParams {
             slope_growth: f64::NAN,
             towing: false,
             wear_shift: 0.0,
+            common_wear: 0.0,
         })
     }
 }
@@ -447,6 +472,10 @@ pub struct RadiusDeviation {
     /// The axle contrast's change that the tyres' wear since the reset explains (see
     /// [`RadiusParams::wear_rate_per_km`]), fraction of radius.
     wear_shift: f64,
+    /// The absolute radius change of all four that the tyres' wear since the reset
+    /// explains (see [`RadiusParams::common_wear_rate_per_km`]), fraction of radius, at
+    /// most 0.
+    common_wear: f64,
 }
 
 /// The lateral acceleration a side-contrast model can be trusted up to: its covariance is
@@ -529,7 +558,8 @@ impl RadiusDeviation {
             .fold(f64::NEG_INFINITY, f64::max);
         if self.absolute() {
             let [a, b] = self.car.geometry.reference_wheels();
-            let absolute = self.gps_dev - 0.5 * (self.smoothed[a] + self.smoothed[b]);
+            let absolute =
+                self.gps_dev - self.common_wear - 0.5 * (self.smoothed[a] + self.smoothed[b]);
             absolute.min(relative)
         } else {
             relative
@@ -580,11 +610,38 @@ impl RadiusDeviation {
     /// the axle contrast alone), at no more than [`RadiusParams::wear_rate_per_km`].
     fn follow_wear(&mut self, distance_m: f64) {
         let s = self.smoothed;
+        let km = (distance_m / 1000.0).max(0.0);
         let shared = (s.fl + s.fr) + 0.5 * (libm::fabs(s.fl - s.fr) - libm::fabs(s.rl - s.rr));
-        let allowed = self.params.wear_rate_per_km * (distance_m / 1000.0).max(0.0);
+        let allowed = self.params.wear_rate_per_km * km;
         if shared.is_finite() && allowed.is_finite() {
             self.wear_shift += shared.clamp(-allowed, allowed);
         }
+        if !self.absolute() {
+            return;
+        }
+        // The fullest tyre's absolute radius change not yet taken as wear.
+        let [a, b] = self.car.geometry.reference_wheels();
+        let fullest = Wheel::ALL
+            .iter()
+            .map(|&w| s[w])
+            .fold(f64::NEG_INFINITY, f64::max);
+        let unfollowed = self.gps_dev - self.common_wear - 0.5 * (s[a] + s[b]) + fullest;
+        let factor = if self.car.geometry.driven == DrivenAxle::All {
+            DRIVEN_WEAR_FACTOR
+        } else {
+            1.0
+        };
+        let allowed = factor * self.params.common_wear_rate_per_km * km;
+        if unfollowed.is_finite() && allowed.is_finite() {
+            self.common_wear = (self.common_wear + unfollowed.clamp(-allowed, allowed)).min(0.0);
+        }
+    }
+
+    /// The absolute radius change of all four tyres that their wear since the reset
+    /// explains, as followed so far with GPS (fraction of radius, at most 0; see
+    /// [`RadiusParams::common_wear_rate_per_km`]).
+    pub fn common_wear(&self) -> f64 {
+        self.common_wear
     }
 
     /// Whether the slip slope says something is pulled since the last load-change event
@@ -1048,7 +1105,8 @@ impl Detector for RadiusDeviation {
             .bool(self.anchoring)
             .f64(self.slope_growth)
             .bool(self.towing)
-            .f64(self.wear_shift);
+            .f64(self.wear_shift)
+            .f64(self.common_wear);
     }
 
     fn restore(&mut self, state: &[u8]) -> Result<(), Error> {
@@ -1185,9 +1243,16 @@ impl Detector for RadiusDeviation {
         if !r.is_empty() {
             next.wear_shift = r.f64()?;
         }
+        // The wear of all four followed since the reset (absent from an older state: none
+        // yet).
+        next.common_wear = 0.0;
+        if !r.is_empty() {
+            next.common_wear = r.f64()?;
+        }
         r.finish()?;
         if !(next.learned_s.is_finite()
             && next.wear_shift.is_finite()
+            && next.common_wear.is_finite()
             && next.gps_dev.is_finite()
             && next.axle_baseline.is_finite()
             && next.learned_axle_baseline.is_finite()
@@ -1299,5 +1364,58 @@ mod tests {
             following(relative([-0.002, -0.002, 0.0, 0.0]), f64::NAN),
             0.0
         );
+    }
+
+    /// The wear of all four followed over `km` in `steps` equal parts, each wheel's
+    /// absolute radius changed by `dr` as the GPS sees it.
+    fn common_following(dr: [f64; 4], km: f64, steps: u32, driven: DrivenAxle) -> f64 {
+        let mut d = RadiusDeviation::new().unwrap_or_else(|e| panic!("{e}"));
+        d.car.geometry.driven = driven;
+        d.smoothed = relative(dr);
+        d.gps_fixes = d.params.gps_min_fixes;
+        let [a, b] = d.car.geometry.reference_wheels();
+        d.gps_dev = 0.5 * (dr[a.index()] + dr[b.index()]);
+        for _ in 0..steps {
+            d.follow_wear(km * 1000.0 / f64::from(steps));
+        }
+        d.common_wear()
+    }
+
+    #[test]
+    fn wear_of_all_four_is_followed_with_gps_at_the_rate_bound() {
+        let rate = RadiusParams::default().common_wear_rate_per_km;
+        let all = [-0.003; 4];
+        // 1000 km allow 1000 * rate, twice that on an all-wheel-drive car.
+        let c = common_following(all, 1000.0, 1, DrivenAxle::Front);
+        assert!((c + 1000.0 * rate).abs() < 1e-15, "{c}");
+        let c = common_following(all, 1000.0, 1, DrivenAxle::All);
+        assert!((c + 2000.0 * rate).abs() < 1e-15, "{c}");
+        // Followed up to the change and no further.
+        let c = common_following(all, 100_000.0, 20, DrivenAxle::Front);
+        assert!((c + 0.003).abs() < 1e-12, "{c}");
+        // The fullest tyre's change is what is followed: the front axle's wear beyond the
+        // rears' is the axle contrast's.
+        let fronts_more = [-0.005, -0.005, -0.002, -0.002];
+        let c = common_following(fronts_more, 100_000.0, 20, DrivenAxle::Front);
+        assert!((c + 0.002).abs() < 1e-12, "{c}");
+    }
+
+    #[test]
+    fn one_tyres_loss_and_a_growth_are_not_taken_for_wear_of_all_four() {
+        for w in 0..4 {
+            let mut dr = [0.0; 4];
+            dr[w] = -0.005;
+            let c = common_following(dr, 100_000.0, 20, DrivenAxle::Front);
+            assert!(c.abs() < 1e-12, "wheel {w}: {c}");
+        }
+        // All four grown (a warm season against a winter reset): wear only shrinks.
+        let c = common_following([0.003; 4], 100_000.0, 20, DrivenAxle::Front);
+        assert_eq!(c, 0.0);
+        // Without GPS nothing is followed.
+        let mut d = RadiusDeviation::new().unwrap_or_else(|e| panic!("{e}"));
+        d.smoothed = relative([-0.003; 4]);
+        d.gps_dev = -0.003;
+        d.follow_wear(1e8);
+        assert_eq!(d.common_wear(), 0.0);
     }
 }
