@@ -552,18 +552,27 @@ impl RadiusDeviation {
     /// in the GPS average only over its smoothing time, and on the reference wheels it would
     /// meanwhile count against the others).
     fn offset(&self) -> f64 {
-        let relative = -Wheel::ALL
-            .iter()
-            .map(|&w| self.smoothed[w])
-            .fold(f64::NEG_INFINITY, f64::max);
+        let relative = -self.fullest();
         if self.absolute() {
-            let [a, b] = self.car.geometry.reference_wheels();
-            let absolute =
-                self.gps_dev - self.common_wear - 0.5 * (self.smoothed[a] + self.smoothed[b]);
-            absolute.min(relative)
+            self.absolute_offset().min(relative)
         } else {
             relative
         }
+    }
+
+    /// The largest smoothed relative radius change (the fullest tyre's).
+    fn fullest(&self) -> f64 {
+        Wheel::ALL
+            .iter()
+            .map(|&w| self.smoothed[w])
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+
+    /// The offset the GPS's absolute radius of the reference wheels gives the relative
+    /// radii, the wear of all four followed so far taken off.
+    fn absolute_offset(&self) -> f64 {
+        let [a, b] = self.car.geometry.reference_wheels();
+        self.gps_dev - self.common_wear - 0.5 * (self.smoothed[a] + self.smoothed[b])
     }
 
     /// The lateral acceleration up to which both side-contrast models are trusted.
@@ -620,12 +629,7 @@ impl RadiusDeviation {
             return;
         }
         // The fullest tyre's absolute radius change not yet taken as wear.
-        let [a, b] = self.car.geometry.reference_wheels();
-        let fullest = Wheel::ALL
-            .iter()
-            .map(|&w| s[w])
-            .fold(f64::NEG_INFINITY, f64::max);
-        let unfollowed = self.gps_dev - self.common_wear - 0.5 * (s[a] + s[b]) + fullest;
+        let unfollowed = self.absolute_offset() + self.fullest();
         let factor = if self.car.geometry.driven == DrivenAxle::All {
             DRIVEN_WEAR_FACTOR
         } else {
